@@ -1,0 +1,242 @@
+"""The Simulator: owns the stack's state and advances it; nothing here knows about ROS.
+
+Inputs: a flow-rate command (kg/s, donor -> receiver, clamped to the scenario's limits) and a
+control torque (N·m about the COM, stack axes, held constant between commands). Two ways to
+advance:
+
+* ``step(dt)``: one fixed RK4 step (what sim_node does each tick);
+* ``advance(duration, ...)``: adaptive DOP853 to tight tolerances (offline runs).
+
+Both stop the flow exactly when a tank limit or the scenario's amount is reached: because ṁ is
+constant between commands, x(t) is linear and the event time is solved in closed form, the step
+is split there and x is set to the bound (no overshoot, PHYSICS.md §2 check 12).
+"""
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ..environment.orbit import CircularOrbit, lvlh_to_eci
+from ..errors import InputError
+from .eom import InertiaPolynomial, derivative, rk4_step
+from .mass import TransferInertia
+from .output import Trajectory
+from .rotation import euler321_to_matrix, matrix_to_euler321, matrix_to_quat, quat_to_matrix
+from .stack import FlowLimits, mass_model
+
+
+def _finite_vector(value, what, size=3):
+    try:
+        v = tuple(float(c) for c in value)
+    except (TypeError, ValueError):
+        raise InputError(f'{what}: expected {size} numbers, got {value!r}') from None
+    if len(v) != size or not all(math.isfinite(c) for c in v):
+        raise InputError(f'{what}: expected {size} finite numbers, got {value!r}')
+    return v
+
+
+class Simulator:
+    """State and integration of one docked stack built from a validated Scenario."""
+
+    def __init__(self, scenario):
+        self.scenario = scenario
+        self.model = mass_model(scenario)
+        self.limits = FlowLimits.from_scenario(scenario)
+        self.orbit = CircularOrbit(scenario.orbit) if scenario.orbit else None
+        self.tank_names = tuple(t.name for t in scenario.tanks)
+        donor = scenario.tank_index(scenario.transfer.source)
+        receiver = scenario.tank_index(scenario.transfer.target)
+        self._fuel0 = np.array([t.fuel for t in scenario.tanks])
+        self._fuel_direction = np.zeros(len(self.tank_names))
+        self._fuel_direction[[donor, receiver]] = (-1.0, 1.0)
+        self.transfer_inertia = TransferInertia.from_model(self.model, self._fuel0, donor,
+                                                           receiver)
+        self._poly = InertiaPolynomial(self.transfer_inertia)
+        props = self.model.properties(self._fuel0)
+        self.total_mass = props.mass
+        self._com0 = props.com
+        self._com_shift = (self.model.tank_position[receiver]
+                           - self.model.tank_position[donor]) / props.mass
+        self.reset()
+
+    # ----------------------------------------------------------------------------- state
+
+    def reset(self):
+        """Back to the scenario's initial state and inputs."""
+        att = self.scenario.attitude
+        r_nb = euler321_to_matrix(*att.euler_321)
+        if att.frame == 'lvlh':
+            r_nb = lvlh_to_eci(*self.orbit.state(0.0)) @ r_nb
+        q = matrix_to_quat(r_nb)
+        self.t = 0.0
+        self._state = tuple(q.tolist()) + tuple(att.angular_velocity) + (0.0,)
+        self.flow_command = self.scenario.transfer.rate
+        self.control_torque = (0.0, 0.0, 0.0)
+        self.events = []  # (t, reason) each time the flow stopped at a limit
+
+    @property
+    def quaternion(self):
+        """q_{eci<-stack}, (4,) scalar first."""
+        return np.array(self._state[:4])
+
+    @property
+    def omega(self):
+        """Angular velocity (3,) rad/s of stack w.r.t. eci, stack axes."""
+        return np.array(self._state[4:7])
+
+    @property
+    def transferred(self):
+        """Net mass (kg) moved from donor to receiver since t = 0."""
+        return self._state[7]
+
+    @property
+    def fuel(self):
+        """Propellant per tank (nt,) kg, in scenario order."""
+        return self._fuel0 + self.transferred * self._fuel_direction
+
+    @property
+    def flow_rate(self):
+        """Flow (kg/s) that runs now: the clamped command, or 0 at a reached limit."""
+        return self.limits.applied(self.flow_command, self.transferred)
+
+    @property
+    def flow_stop_reason(self):
+        """Why the commanded flow cannot run ('donor empty', ...), or None."""
+        return self.limits.bound_reached(self.flow_command, self.transferred)
+
+    # ----------------------------------------------------------------------------- inputs
+
+    def set_flow_rate(self, rate):
+        """Command a flow (kg/s); returns the clamped command. Non-finite raises InputError."""
+        rate = float(rate)
+        if not math.isfinite(rate):
+            raise InputError(f'flow rate must be finite, got {rate}')
+        self.flow_command = self.limits.clamp(rate)
+        return self.flow_command
+
+    def set_control_torque(self, torque):
+        """Control torque (3,) N·m about the COM in stack axes, held until replaced."""
+        self.control_torque = _finite_vector(torque, 'control torque')
+
+    # ----------------------------------------------------------------------------- stepping
+
+    def step(self, dt):
+        """Advance dt seconds with one RK4 step (split at a flow-limit event)."""
+        t_end = self.t + dt
+        remaining = dt
+        while remaining > 1e-12 * dt:
+            rate = self.flow_rate
+            t_hit = self.limits.time_to_bound(rate, self.transferred)
+            h = min(remaining, t_hit)
+            self._state = rk4_step(self._state, h, rate, self.control_torque, self._poly)
+            remaining -= h
+            if t_hit <= h:
+                self._stop_at_bound(rate, t_end - remaining)
+        self.t = t_end
+
+    def advance(self, duration, sample_period, rtol=1e-10, atol=1e-13):
+        """Integrate adaptively (DOP853) for duration s and return the Trajectory sampled every
+        sample_period s from the current time (both ends included)."""
+        n = int(math.floor(duration / sample_period + 1e-9))
+        times = self.t + sample_period * np.arange(n + 1)
+        if times[-1] < self.t + duration - 1e-9:
+            times = np.append(times, self.t + duration)
+        samples = [], [], [], []
+        while True:
+            rate = self.flow_rate
+            t_bound = self.t + self.limits.time_to_bound(rate, self.transferred)
+            seg_end = min(times[-1], t_bound)
+            last = seg_end >= times[-1]
+            mask = (times >= self.t) & ((times <= seg_end) if last else (times < seg_end))
+            self._integrate(seg_end, rate, times[mask], rtol, atol, samples)
+            if t_bound <= times[-1]:
+                self._stop_at_bound(rate, self.t)
+            if last:
+                break
+        return self.trajectory(*samples)
+
+    def run_fixed(self, duration, dt, sample_period):
+        """Fixed-step RK4 for duration s; Trajectory sampled every sample_period s (a multiple
+        of dt), both ends included."""
+        every = sample_period / dt
+        if abs(every - round(every)) > 1e-9 or round(every) < 1:
+            raise InputError(f'sample period {sample_period} s must be a multiple of the step '
+                             f'{dt} s')
+        every = int(round(every))
+        steps = int(round(duration / dt))
+        samples = [self.t], [self._state], [self.flow_rate], [self.control_torque]
+        for k in range(1, steps + 1):
+            self.step(dt)
+            if k % every == 0 or k == steps:
+                for store, value in zip(samples, (self.t, self._state, self.flow_rate,
+                                                  self.control_torque)):
+                    store.append(value)
+        return self.trajectory(*samples)
+
+    def _integrate(self, t_end, rate, t_eval, rtol, atol, samples):
+        """DOP853 from self.t to t_end at a constant flow; appends samples at t_eval."""
+        if t_end <= self.t:
+            for _ in t_eval:
+                self._append(samples, self.t, np.array(self._state), rate)
+            return
+        grid = np.append(t_eval[t_eval < t_end], t_end)  # t_end last, requested or not
+        sol = solve_ivp(derivative, (self.t, t_end), np.array(self._state), method='DOP853',
+                        t_eval=grid, rtol=rtol, atol=atol,
+                        args=(rate, self.control_torque, self._poly))
+        if not sol.success:
+            raise RuntimeError(f'integration failed at t = {self.t:g} s: {sol.message}')
+        for ti, y in zip(sol.t[:len(t_eval)], sol.y.T[:len(t_eval)]):
+            self._append(samples, ti, y, rate)
+        y_end = sol.y[:, -1]
+        q = y_end[:4] / np.linalg.norm(y_end[:4])
+        self._state = tuple(q.tolist()) + tuple(y_end[4:].tolist())
+        self.t = float(t_end)
+
+    def _append(self, samples, t, y, rate):
+        for store, value in zip(samples, (t, y, rate, self.control_torque)):
+            store.append(value)
+
+    def _stop_at_bound(self, rate, t):
+        """The flow just reached its limit: set x exactly to it and log the event."""
+        bound = self.limits.high if rate > 0.0 else self.limits.low
+        self._state = self._state[:7] + (bound,)
+        self.events.append((t, self.flow_stop_reason))
+
+    # ----------------------------------------------------------------------------- outputs
+
+    def output(self):
+        """The current state and every derived output as a Trajectory of length 1."""
+        return self.trajectory([self.t], [self._state], [self.flow_rate],
+                               [self.control_torque])
+
+    def trajectory(self, t, states, rates, controls):
+        """Outputs for sampled times (N,), states (N, 8), applied flows (N,), torques (N, 3)."""
+        t = np.asarray(t, dtype=float)
+        y = np.asarray(states, dtype=float).reshape(len(t), 8)
+        q = y[:, :4] / np.linalg.norm(y[:, :4], axis=1, keepdims=True)
+        omega, x = y[:, 4:7], y[:, 7]
+        rates = np.asarray(rates, dtype=float)
+        ti = self.transfer_inertia
+        xs = x[:, None, None]
+        inertia = ti.c0 + xs * (ti.c1 + xs * ti.c2)
+        inertia_dot = rates[:, None, None] * (ti.c1 + 2.0 * xs * ti.c2)
+        h_body = np.einsum('nij,nj->ni', inertia, omega)
+        torques = {'mass_flow': -np.einsum('nij,nj->ni', inertia_dot, omega),
+                   'control': np.asarray(controls, dtype=float).reshape(len(t), 3)}
+        torques['total'] = sum(torques.values())
+        r_nb = quat_to_matrix(q)
+        if self.orbit is not None:
+            position, velocity = self.orbit.state(t)
+            r_frame = np.swapaxes(lvlh_to_eci(position, velocity), 1, 2) @ r_nb
+        else:
+            position, velocity = np.zeros((len(t), 3)), np.zeros((len(t), 3))
+            r_frame = r_nb
+        return Trajectory(
+            t=t, quaternion=q, omega=omega, euler_321=matrix_to_euler321(r_frame),
+            mass=np.full(len(t), self.total_mass), com=self._com0 + x[:, None] * self._com_shift,
+            inertia=inertia, fuel=self._fuel0 + x[:, None] * self._fuel_direction,
+            flow_rate=rates, transferred=x, torques=torques,
+            angular_momentum=np.einsum('nij,nj->ni', r_nb, h_body),
+            rotational_energy=0.5 * np.einsum('ni,ni->n', omega, h_body),
+            position=position, velocity=velocity, tank_names=self.tank_names,
+            euler_frame='lvlh' if self.orbit is not None else 'eci')

@@ -1,0 +1,1 @@
+"""Orbit and environment of the stack (numpy only, no ROS)."""

@@ -1,0 +1,13 @@
+"""The one exception type users see: its message names the file/key/topic and the fix."""
+
+
+class RefuelError(Exception):
+    """A problem with a scenario, a log, a command-line argument or an input value."""
+
+
+class ScenarioError(RefuelError):
+    """A scenario file or dictionary that cannot be simulated as written."""
+
+
+class InputError(RefuelError):
+    """A rejected simulator input (non-finite torque, unknown tank, ...)."""

@@ -1,0 +1,455 @@
+"""Scenario files: schema (DESIGN.md §5), loading, validation with messages for people.
+
+A scenario is YAML with ``version: 1``. Every key is checked: unknown keys, wrong types,
+non-finite or out-of-range numbers, inconsistent tanks and singular inertia are reported as
+``ScenarioError("<file>: <key path>: <problem>")``. Units are SI; angles are in degrees only in
+keys ending in ``_deg`` and are stored here in radians.
+"""
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .errors import ScenarioError
+from .resources import config_path
+
+VERSION = 1
+DEFAULT_SCENARIO = 'oe_astro_nextsat'
+SHAPES = ('box', 'cylinder', 'point')
+TANK_MODELS = ('point', 'sphere', 'uniform')
+AXES = {'x': 0, 'y': 1, 'z': 2}
+
+
+@dataclass(frozen=True)
+class Shape:
+    """Dry-structure shape: box (size, m), cylinder (radius, length m; axis 0/1/2) or point."""
+
+    kind: str
+    size: tuple = (0.0, 0.0, 0.0)
+    radius: float = 0.0
+    length: float = 0.0
+    axis: int = 0
+
+
+@dataclass(frozen=True)
+class Body:
+    """A dry structure: mass (kg) without tank propellant, centroid position (m, stack)."""
+
+    name: str
+    mass: float
+    shape: Shape
+    position: tuple
+
+
+@dataclass(frozen=True)
+class Tank:
+    """Propellant held in a body. model: point | sphere (constant volume, radius m) | uniform
+    (propellant spread through the host body's shape, centroid at the body centroid)."""
+
+    name: str
+    body: str
+    position: tuple
+    capacity: float
+    fuel: float
+    model: str
+    radius: float = 0.0
+
+
+@dataclass(frozen=True)
+class Transfer:
+    """Flow from tank ``source`` to ``target``: initial rate and limits (kg/s), amount (kg)."""
+
+    source: str
+    target: str
+    rate: float
+    max_rate: float
+    min_rate: float = 0.0
+    amount: float = math.inf
+
+
+@dataclass(frozen=True)
+class Orbit:
+    """Circular orbit of the stack COM: altitude (m) and angles (rad)."""
+
+    altitude: float
+    inclination: float
+    raan: float = 0.0
+    arg_latitude: float = 0.0
+
+
+@dataclass(frozen=True)
+class Attitude:
+    """Initial attitude: 3-2-1 angles (rad) of stack w.r.t. ``frame``; ω (rad/s) of stack
+    w.r.t. eci in stack axes."""
+
+    frame: str
+    euler_321: tuple
+    angular_velocity: tuple
+
+
+@dataclass(frozen=True)
+class Environment:
+    """Which disturbance torques are on (models: refuel_ros.environment)."""
+
+    gravity_gradient: bool = False
+    drag: bool = False
+    drag_cd: float = 2.2
+    srp: bool = False
+    plume: bool = False
+
+    def enabled(self):
+        """Names of the disturbance sources switched on."""
+        flags = {'gravity_gradient': self.gravity_gradient, 'drag': self.drag,
+                 'srp': self.srp, 'plume': self.plume}
+        return tuple(name for name, on in flags.items() if on)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario. ``text`` is the YAML it came from (stored in logs)."""
+
+    name: str
+    description: str
+    bodies: tuple
+    tanks: tuple
+    transfer: Transfer
+    orbit: object
+    attitude: Attitude
+    environment: Environment
+    source: str
+    text: str
+
+    def tank_index(self, name):
+        """Index of the tank called name in ``tanks``."""
+        return [t.name for t in self.tanks].index(name)
+
+
+# --------------------------------------------------------------------------- validation helpers
+
+_REQUIRED = object()
+_DEG_HINT = 'angles are given in degrees in keys ending in _deg'
+
+
+class _Section:
+    """A mapping being read: remembers its key path and reports unused keys."""
+
+    def __init__(self, data, path, source):
+        self.source = source
+        self.path = path
+        if not isinstance(data, dict):
+            self.fail(f'must be a mapping of keys, got {type(data).__name__}')
+        self.data = data
+        self.used = set()
+
+    def where(self, key=None):
+        if key is None:
+            return self.path or '<top level>'
+        return f'{self.path}.{key}' if self.path else str(key)
+
+    def fail(self, problem, key=None):
+        raise ScenarioError(f'{self.source}: {self.where(key)}: {problem}')
+
+    def raw(self, key, default=_REQUIRED):
+        self.used.add(key)
+        if key in self.data:
+            return self.data[key]
+        if default is _REQUIRED:
+            self.fail('missing required key', key)
+        return default
+
+    def number(self, key, default=_REQUIRED, low=-math.inf, high=math.inf, unit='',
+               low_open=False):
+        value = self.raw(key, default)
+        if value is default and default is not _REQUIRED:
+            return value
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(f'must be a number{unit and " in " + unit}, got {value!r}', key)
+        value = float(value)
+        if not math.isfinite(value):
+            self.fail(f'must be finite, got {value}', key)
+        if value < low or (low_open and value <= low) or value > high:
+            bound = f'> {low:g}' if low_open else f'>= {low:g}'
+            rng = bound if high == math.inf else f'in [{low:g}, {high:g}]'
+            self.fail(f'must be {rng}{unit and " " + unit}, got {value:g}', key)
+        return value
+
+    def vector(self, key, default=_REQUIRED, unit='m'):
+        value = self.raw(key, default)
+        if value is default and default is not _REQUIRED:
+            return value
+        if not isinstance(value, (list, tuple)) or len(value) != 3:
+            self.fail(f'must be a list of 3 numbers ({unit}), got {value!r}', key)
+        inner = _Section({i: v for i, v in enumerate(value)}, self.where(key), self.source)
+        return tuple(inner.number(i, unit=unit) for i in range(3))
+
+    def string(self, key, default=_REQUIRED, choices=None):
+        value = self.raw(key, default)
+        if value is default and default is not _REQUIRED:
+            return value
+        if not isinstance(value, str) or not value:
+            self.fail(f'must be a non-empty string, got {value!r}', key)
+        if choices and value not in choices:
+            self.fail(f'must be one of {", ".join(choices)}; got {value!r}', key)
+        return value
+
+    def flag(self, key, default=False):
+        value = self.raw(key, default)
+        if not isinstance(value, bool):
+            self.fail(f'must be true or false, got {value!r}', key)
+        return value
+
+    def section(self, key, default=_REQUIRED):
+        value = self.raw(key, default)
+        if value is None and default is not _REQUIRED:
+            return None
+        return _Section(value, self.where(key), self.source)
+
+    def items(self, key):
+        value = self.raw(key)
+        if not isinstance(value, list) or not value:
+            self.fail('must be a non-empty list', key)
+        return [_Section(v, f'{self.where(key)}[{i}]', self.source) for i, v in enumerate(value)]
+
+    def done(self):
+        unknown = [k for k in self.data if k not in self.used]
+        if not unknown:
+            return
+        key = unknown[0]
+        hint = f'allowed keys: {", ".join(sorted(map(str, self.used)))}'
+        if f'{key}_deg' in self.used:
+            hint = f'{_DEG_HINT}: use {key}_deg'
+        self.fail(f'unknown key ({hint})', key)
+
+
+# --------------------------------------------------------------------------- sections
+
+def _shape(sec):
+    kind = sec.string('type', choices=SHAPES)
+    if kind == 'box':
+        size = sec.vector('size')
+        if min(size) <= 0.0:
+            sec.fail(f'box edges must be > 0 m, got {list(size)}', 'size')
+        shape = Shape('box', size=size)
+    elif kind == 'cylinder':
+        axis = sec.string('axis', 'x', choices=tuple(AXES))
+        shape = Shape('cylinder', radius=sec.number('radius', low=0.0, low_open=True, unit='m'),
+                      length=sec.number('length', low=0.0, low_open=True, unit='m'),
+                      axis=AXES[axis])
+    else:
+        shape = Shape('point')
+    sec.done()
+    return shape
+
+
+def _bodies(top):
+    bodies = []
+    for sec in top.items('bodies'):
+        name = sec.string('name')
+        if name in [b.name for b in bodies]:
+            sec.fail(f'duplicate body name {name!r}', 'name')
+        body = Body(name, sec.number('mass', low=0.0, low_open=True, unit='kg'),
+                    _shape(sec.section('shape')), sec.vector('position'))
+        sec.done()
+        bodies.append(body)
+    return tuple(bodies)
+
+
+def _tanks(top, bodies):
+    tanks = []
+    by_name = {b.name: b for b in bodies}
+    for sec in top.items('tanks'):
+        name = sec.string('name')
+        if name in [t.name for t in tanks]:
+            sec.fail(f'duplicate tank name {name!r}', 'name')
+        body = sec.string('body')
+        if body not in by_name:
+            sec.fail(f'no body named {body!r} (bodies: {", ".join(by_name)})', 'body')
+        model = sec.string('model', 'point', choices=TANK_MODELS)
+        if model == 'uniform':
+            position = sec.vector('position', by_name[body].position)
+            if position != by_name[body].position:
+                sec.fail('a uniform tank fills its body: its position must be the body\'s '
+                         f'{list(by_name[body].position)} (or omit it)', 'position')
+            if by_name[body].shape.kind == 'point':
+                sec.fail(f'a uniform tank needs a body with a shape; {body!r} is a point',
+                         'model')
+        else:
+            position = sec.vector('position')
+        radius = sec.number('radius', low=0.0, low_open=True, unit='m') \
+            if model == 'sphere' else 0.0
+        capacity = sec.number('capacity', low=0.0, low_open=True, unit='kg')
+        fuel = sec.number('fuel', low=0.0, unit='kg')
+        if fuel > capacity:
+            sec.fail(f'fuel {fuel:g} kg exceeds the capacity {capacity:g} kg', 'fuel')
+        sec.done()
+        tanks.append(Tank(name, body, position, capacity, fuel, model, radius))
+    return tuple(tanks)
+
+
+def _transfer(top, tanks):
+    sec = top.section('transfer')
+    names = [t.name for t in tanks]
+    source = sec.string('from')
+    target = sec.string('to')
+    for key, name in (('from', source), ('to', target)):
+        if name not in names:
+            sec.fail(f'no tank named {name!r} (tanks: {", ".join(names)})', key)
+    if source == target:
+        sec.fail('a tank cannot transfer to itself', 'to')
+    max_rate = sec.number('max_rate', low=0.0, low_open=True, unit='kg/s')
+    min_rate = sec.number('min_rate', 0.0, high=0.0, unit='kg/s (negative allows reverse flow)')
+    rate = sec.number('rate', low=min_rate, high=max_rate, unit='kg/s')
+    amount = sec.number('amount', math.inf, low=0.0, low_open=True, unit='kg')
+    sec.done()
+    return Transfer(source, target, rate, max_rate, min_rate, amount)
+
+
+def _orbit(top):
+    sec = top.section('orbit', None)
+    if sec is None:
+        return None
+    orbit = Orbit(sec.number('altitude', low=100e3, high=100000e3, unit='m'),
+                  math.radians(sec.number('inclination_deg', low=0.0, high=180.0)),
+                  math.radians(sec.number('raan_deg', 0.0, low=-360.0, high=360.0)),
+                  math.radians(sec.number('arg_latitude_deg', 0.0, low=-360.0, high=360.0)))
+    sec.done()
+    return orbit
+
+
+def _attitude(top, orbit):
+    sec = top.section('attitude')
+    frame = sec.string('frame', 'eci', choices=('eci', 'lvlh'))
+    if frame == 'lvlh' and orbit is None:
+        sec.fail('frame lvlh needs an orbit block; without one use frame: eci', 'frame')
+    angles = sec.vector('euler_321_deg', (0.0, 0.0, 0.0), unit='deg')
+    if abs(angles[1]) >= 90.0:
+        sec.fail('pitch must be within (-90, 90) deg (3-2-1 singularity)', 'euler_321_deg')
+    omega = sec.vector('angular_velocity', (0.0, 0.0, 0.0), unit='rad/s')
+    sec.done()
+    return Attitude(frame, tuple(math.radians(a) for a in angles), omega)
+
+
+def _environment(top, orbit):
+    sec = top.section('environment', None)
+    if sec is None:
+        return Environment()
+    drag = sec.raw('drag', False)
+    cd = 2.2
+    if isinstance(drag, dict):
+        inner = _Section(drag, sec.where('drag'), sec.source)
+        cd = inner.number('cd', 2.2, low=0.0, low_open=True, high=10.0)
+        inner.done()
+        drag = True
+    elif not isinstance(drag, bool):
+        sec.fail(f'must be true, false or {{cd: <number>}}, got {drag!r}', 'drag')
+    env = Environment(sec.flag('gravity_gradient'), drag, cd, sec.flag('srp'), sec.flag('plume'))
+    sec.done()
+    if env.enabled() and orbit is None:
+        top.fail(f'environment torques ({", ".join(env.enabled())}) need an orbit block; '
+                 'add one or switch them off', 'environment')
+    return env
+
+
+def _check_inertia(scenario, source):
+    """Reject mass distributions whose inertia about the COM is singular at any fill."""
+    from .dynamics.stack import mass_model, transfer_bounds  # late: dynamics imports us
+    model = mass_model(scenario)
+    low, high = transfer_bounds(scenario)
+    fuel0 = np.array([t.fuel for t in scenario.tanks])
+    i, j = scenario.tank_index(scenario.transfer.source), scenario.tank_index(
+        scenario.transfer.target)
+    for x in (low, 0.0, high):
+        fuel = fuel0.copy()
+        fuel[i] -= x
+        fuel[j] += x
+        moments = np.linalg.eigvalsh(model.properties(fuel).inertia)
+        if moments[0] <= 1e-9 * moments[-1]:
+            raise ScenarioError(
+                f'{source}: bodies: the inertia about the centre of mass is singular '
+                f'(principal moments {np.round(moments, 6).tolist()} kg·m² with {x:g} kg moved): '
+                'all mass lies on one line; give the bodies a box or cylinder shape')
+
+
+# --------------------------------------------------------------------------- loading
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """SafeLoader that refuses duplicate keys instead of keeping the last one silently."""
+
+    def construct_mapping(self, node, deep=False):
+        keys = [self.construct_object(k, deep=deep) for k, _ in node.value]
+        for k in keys:
+            if keys.count(k) > 1:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f'duplicate key {k!r}', node.start_mark)
+        return super().construct_mapping(node, deep)
+
+
+# YAML 1.1 (PyYAML) reads 490.0e3 as a string; accept YAML 1.2 floats as people write them.
+_UniqueKeyLoader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$'
+               r'|^[-+]?\.(inf|Inf|INF)$|^\.(nan|NaN|NAN)$'),
+    list('-+0123456789.'))
+
+
+def scenario_from_dict(data, source='<scenario>', text=None):
+    """Validate a scenario given as a dictionary (as parsed from YAML)."""
+    top = _Section(data, '', source)
+    version = top.raw('version')
+    if version != VERSION:
+        top.fail(f'unsupported version {version!r}; this refuel_ros reads version {VERSION}',
+                 'version')
+    name = top.string('name')
+    description = top.raw('description', '')
+    if not isinstance(description, str):
+        top.fail('must be a string', 'description')
+    bodies = _bodies(top)
+    tanks = _tanks(top, bodies)
+    transfer = _transfer(top, tanks)
+    orbit = _orbit(top)
+    attitude = _attitude(top, orbit)
+    environment = _environment(top, orbit)
+    top.done()
+    if text is None:
+        text = yaml.safe_dump(data, sort_keys=False)
+    scenario = Scenario(name, description.strip(), bodies, tanks, transfer, orbit, attitude,
+                        environment, source, text)
+    _check_inertia(scenario, source)
+    return scenario
+
+
+def parse_scenario(text, source='<scenario>'):
+    """Validate a scenario given as YAML text."""
+    try:
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader subclass)
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f'{source}: not valid YAML: {exc}') from None
+    return scenario_from_dict(data, source, text)
+
+
+def scenario_dir():
+    """Directory of the built-in scenario files."""
+    return config_path('scenarios')
+
+
+def builtin_names():
+    """Names of the built-in scenarios, sorted."""
+    return sorted(p.stem for p in scenario_dir().glob('*.yaml'))
+
+
+def load_scenario(name_or_path=DEFAULT_SCENARIO):
+    """Load a built-in scenario by name, or a scenario file by path."""
+    path = Path(name_or_path)
+    if path.suffix not in ('.yaml', '.yml') and not path.is_file():
+        path = scenario_dir() / f'{name_or_path}.yaml'
+        if not path.is_file():
+            raise ScenarioError(f'no built-in scenario {name_or_path!r}; choose one of '
+                                f'{", ".join(builtin_names())} or give a path to a .yaml file')
+    try:
+        text = path.read_text(encoding='utf-8')
+    except OSError as exc:
+        raise ScenarioError(f'{path}: cannot read: {exc.strerror}') from None
+    return parse_scenario(text, str(path))

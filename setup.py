@@ -1,0 +1,39 @@
+"""ament_python package: `colcon build` and `pip install .` both work (see README)."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'refuel_ros'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml') + glob('config/*.json')),
+        ('share/' + package_name + '/config/scenarios', glob('config/scenarios/*.yaml')),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
+        # Executable shims so that `ros2 run` finds them after a plain `pip install .`
+        # (pip ignores setup.cfg's install_scripts; colcon honours it).
+        ('lib/' + package_name, glob('scripts/*')),
+    ],
+    # ROS packages (rclpy, *_msgs) are deliberately absent: on a ROS 2 machine they come
+    # from the distribution; elsewhere requirements-ros.txt pins the PyPI wheels.
+    install_requires=['setuptools', 'numpy>=1.24', 'scipy>=1.10', 'PyYAML>=6',
+                      'mcap>=1.1', 'zstandard', 'rosbags>=0.10'],
+    extras_require={'plot': ['matplotlib>=3.6']},
+    python_requires='>=3.10',
+    zip_safe=True,
+    maintainer='refuel_ros developers',
+    maintainer_email='refuel-ros@example.com',
+    description='Docked-spacecraft attitude dynamics during propellant transfer, for ROS 2.',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'refuel = refuel_ros.cli:main',
+        ],
+    },
+)
