@@ -53,7 +53,12 @@ class Trajectory:
 
     def row(self, i):
         """Sample i as a Trajectory of length 1 (what a node publishes for one step)."""
-        sl = slice(i, i + 1) if i >= 0 else slice(len(self) + i, len(self) + i + 1)
+        i = i if i >= 0 else len(self) + i
+        return self.rows(i, i + 1)
+
+    def rows(self, start, stop=None):
+        """Samples start..stop-1 as a Trajectory."""
+        sl = slice(start, stop)
         return self._map(lambda a: a[sl])
 
     @classmethod

@@ -104,6 +104,19 @@ class Simulator:
         """Why the commanded flow cannot run ('donor empty', ...), or None."""
         return self.limits.bound_reached(self.flow_command, self.transferred)
 
+    def set_state(self, quaternion=None, omega=None, transferred=None):
+        """Overwrite parts of the state: q_{eci<-stack} (4,), ω (3,) rad/s, x (kg)."""
+        q = self.quaternion if quaternion is None else np.array(
+            _finite_vector(quaternion, 'quaternion', 4))
+        if not np.linalg.norm(q) > 0.0:
+            raise InputError('quaternion must not be zero')
+        w = self._state[4:7] if omega is None else _finite_vector(omega, 'angular velocity')
+        x = self.transferred if transferred is None else float(transferred)
+        if not self.limits.low <= x <= self.limits.high:
+            raise InputError(f'transferred mass {x} kg outside [{self.limits.low}, '
+                             f'{self.limits.high}] kg')
+        self._state = tuple((q / np.linalg.norm(q)).tolist()) + tuple(w) + (x,)
+
     # ----------------------------------------------------------------------------- inputs
 
     def set_flow_rate(self, rate):

@@ -1,0 +1,178 @@
+"""The ``refuel`` command: list scenarios, simulate offline into a log, inspect logs."""
+import argparse
+import math
+import sys
+import time
+
+import numpy as np
+
+from .errors import RefuelError
+
+DEFAULT_RATE_HZ = 1.0
+
+
+class Progress:
+    """A one-line progress bar on stderr, drawn only on a terminal and after 1 s."""
+
+    def __init__(self, label, stream=sys.stderr):
+        self.label = label
+        self.stream = stream
+        self.start = time.monotonic()
+        self.enabled = stream.isatty()
+        self.drawn = False
+
+    def __call__(self, done, total):
+        if not self.enabled or time.monotonic() - self.start < 1.0:
+            return
+        width = 30
+        filled = int(width * done / max(total, 1))
+        self.stream.write(f'\r{self.label} [{"#" * filled}{"." * (width - filled)}] '
+                          f'{100.0 * done / max(total, 1):5.1f} %')
+        self.stream.flush()
+        self.drawn = True
+
+    def close(self):
+        if self.drawn:
+            self.stream.write('\n')
+
+
+def default_duration(scenario):
+    """Nominal transfer time plus 10 % (600 s if nothing flows at the start)."""
+    tr = scenario.transfer
+    if tr.rate <= 0.0:
+        return 600.0
+    from .dynamics.stack import transfer_bounds
+    return 1.1 * transfer_bounds(scenario)[1] / tr.rate
+
+
+def run_simulation(sim, duration, rate_hz, step, rtol, progress):
+    """Run sim for duration s in chunks (for progress); returns the joined Trajectory."""
+    from .dynamics import Trajectory
+    period = 1.0 / rate_hz
+    samples = int(round(duration * rate_hz))
+    chunks = min(100, max(1, samples))
+    per_chunk = math.ceil(samples / chunks)
+    parts = []
+    done = 0
+    while done < samples:
+        n = min(per_chunk, samples - done)
+        if step:
+            part = sim.run_fixed(n * period, step, period)
+        else:
+            part = sim.advance(n * period, period, rtol=rtol)
+        parts.append(part if not parts else part.rows(1))
+        done += n
+        progress(done, samples)
+    return Trajectory.concatenate(parts) if parts else sim.output()
+
+
+def summary(scenario, sim, tr, wall):
+    """Human-readable closing lines of a run."""
+    h = np.linalg.norm(tr.angular_momentum, axis=1)
+    w0, w1 = tr.omega[0], tr.omega[-1]
+    lines = [
+        f'scenario      {scenario.name}: {scenario.description}',
+        f'simulated     {tr.t[-1] - tr.t[0]:.1f} s in {wall:.2f} s wall '
+        f'({(tr.t[-1] - tr.t[0]) / max(wall, 1e-9):.0f} sim-s per wall-s)',
+        f'transferred   {tr.transferred[-1]:.3f} kg '
+        f'({scenario.transfer.source} -> {scenario.transfer.target})',
+        f'omega start   {np.array2string(w0, precision=6)} rad/s (|w| {np.linalg.norm(w0):.6g})',
+        f'omega end     {np.array2string(w1, precision=6)} rad/s (|w| {np.linalg.norm(w1):.6g})',
+        f'I_yy          {tr.inertia[0, 1, 1]:.6g} -> {tr.inertia[-1, 1, 1]:.6g} kg m^2',
+        f'|H| drift     {np.max(np.abs(h / h[0] - 1.0)) if h[0] > 0 else 0.0:.2e} '
+        '(relative; torque-free runs conserve H)',
+    ]
+    for t, reason in sim.events:
+        lines.append(f'flow stopped  at t = {t:.3f} s: {reason}')
+    return '\n'.join(lines)
+
+
+def cmd_scenarios(args):
+    from .scenario import builtin_names, load_scenario
+    for name in builtin_names():
+        print(f'{name:18s} {load_scenario(name).description}')
+    return 0
+
+
+def cmd_simulate(args):
+    from .dynamics import Simulator
+    from .scenario import load_scenario
+    scenario = load_scenario(args.scenario)
+    duration = args.duration if args.duration is not None else default_duration(scenario)
+    if not duration > 0.0 or not args.rate > 0.0:
+        raise RefuelError('--duration and --rate must be positive')
+    if args.step is not None and not args.step > 0.0:
+        raise RefuelError('--step must be positive')
+    missing = scenario.environment.enabled()
+    if missing:
+        print(f'note: environment torques not modelled in this version: {", ".join(missing)}; '
+              'the run is torque-free', file=sys.stderr)
+    sim = Simulator(scenario)
+    progress = Progress('simulating')
+    start = time.monotonic()
+    tr = run_simulation(sim, duration, args.rate, args.step, args.rtol, progress)
+    wall = time.monotonic() - start
+    progress.close()
+    print(summary(scenario, sim, tr, wall))
+    if args.out:
+        from .log import write_trajectory
+        progress = Progress('writing log')
+        integrator = f'RK4 dt={args.step}' if args.step else f'DOP853 rtol={args.rtol}'
+        count = write_trajectory(args.out, tr, scenario, progress=progress,
+                                 generator='refuel simulate', integrator=integrator)
+        progress.close()
+        print(f'log           {args.out} ({count} messages, {len(tr)} samples)')
+    return 0
+
+
+def cmd_info(args):
+    from .log import BagReader
+    bag = BagReader(args.log)
+    run = bag.metadata.get('refuel_ros', {})
+    print(f'log       {bag.mcap_path}')
+    if run:
+        print(f'scenario  {run.get("scenario_name")}  ({run.get("generator", "?")}, '
+              f'{run.get("integrator", "?")})')
+    for topic, msgtype in sorted(bag.topics.items()):
+        print(f'{bag.counts.get(topic, 0):8d}  {topic}  [{msgtype}]')
+    return 0
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(prog='refuel', description=__doc__)
+    sub = parser.add_subparsers(dest='command', required=True)
+    sub.add_parser('scenarios', help='list the built-in scenarios').set_defaults(fn=cmd_scenarios)
+    sim = sub.add_parser('simulate', help='run a scenario offline (no ROS) and write a log')
+    sim.add_argument('scenario', nargs='?', default=None,
+                     help='built-in name or path to a .yaml file (default: oe_astro_nextsat)')
+    sim.add_argument('--duration', type=float, help='sim seconds (default: transfer + 10 %%)')
+    sim.add_argument('--rate', type=float, default=DEFAULT_RATE_HZ,
+                     help='output samples per sim second (default: %(default)s)')
+    sim.add_argument('--step', type=float,
+                     help='fixed RK4 step in s (default: adaptive DOP853 with event location)')
+    sim.add_argument('--rtol', type=float, default=1e-10, help='DOP853 relative tolerance')
+    sim.add_argument('--out', help='log directory to create (rosbag2 MCAP)')
+    sim.set_defaults(fn=cmd_simulate)
+    info = sub.add_parser('info', help='topics and message counts of a log')
+    info.add_argument('log', help='log directory or .mcap file')
+    info.set_defaults(fn=cmd_info)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    if getattr(args, 'scenario', 1) is None:
+        from .scenario import DEFAULT_SCENARIO
+        args.scenario = DEFAULT_SCENARIO
+    try:
+        return args.fn(args)
+    except RefuelError as exc:
+        print(f'refuel: error: {exc}', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print('refuel: interrupted', file=sys.stderr)
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,168 @@
+"""rosbag2 directories with one MCAP file: ``NAME/metadata.yaml`` (v9) + ``NAME/NAME_0.mcap``.
+
+The MCAP file has profile ``ros2``, ``ros2msg`` schemas, ``cdr`` messages, channel metadata
+``offered_qos_profiles`` and ``topic_type_hash``, zstd chunks, a ``rosbag2`` metadata record,
+and a ``refuel_ros`` metadata record holding the scenario YAML, so a log re-simulates alone.
+Timestamps: log_time = publish_time = the message's sim time in ns (DESIGN.md §4).
+"""
+from pathlib import Path
+
+import yaml
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
+
+from ..errors import RefuelError
+from . import types
+
+_INFINITE = {'sec': 9223372036, 'nsec': 854775807}
+RUN_METADATA = 'refuel_ros'
+
+
+def qos_profile(reliable=True, transient_local=False, depth=10):
+    """One offered-QoS entry in rosbag2's metadata v9 form."""
+    return {
+        'history': 'keep_last', 'depth': depth,
+        'reliability': 'reliable' if reliable else 'best_effort',
+        'durability': 'transient_local' if transient_local else 'volatile',
+        'deadline': dict(_INFINITE), 'lifespan': dict(_INFINITE), 'liveliness': 'automatic',
+        'liveliness_lease_duration': dict(_INFINITE), 'avoid_ros_namespace_conventions': False,
+    }
+
+
+class BagWriter:
+    """Write a rosbag2 MCAP directory. Use as a context manager, or call close()."""
+
+    def __init__(self, path, run_metadata=None, chunk_size=1 << 20):
+        self.path = Path(path)
+        if self.path.exists():
+            raise RefuelError(f'{self.path}: already exists; choose a new log directory')
+        self.path.mkdir(parents=True)
+        self.file_name = f'{self.path.name}_0.mcap'
+        self._file = open(self.path / self.file_name, 'wb')
+        self._mcap = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+        self._mcap.start(profile='ros2', library='refuel_ros')
+        self._topics = {}  # name -> dict(channel, type, qos, hash, count)
+        self._schemas = {}
+        self._first = None
+        self._last = None
+        self._run_metadata = dict(run_metadata or {})
+
+    def add_topic(self, name, msgtype, qos=None, type_hash=None, schema=None):
+        """Register a topic (absolute name) of msgtype; qos is a list of qos_profile() dicts."""
+        if name in self._topics:
+            return
+        if msgtype not in self._schemas:
+            text = schema if schema is not None else types.schema_text(msgtype)
+            self._schemas[msgtype] = self._mcap.register_schema(
+                name=msgtype, encoding='ros2msg', data=text.encode())
+        qos = qos if qos is not None else [qos_profile()]
+        type_hash = type_hash or types.type_hash(msgtype)
+        channel = self._mcap.register_channel(
+            topic=name, message_encoding='cdr', schema_id=self._schemas[msgtype],
+            metadata={'offered_qos_profiles': yaml.safe_dump(qos, sort_keys=False),
+                      'topic_type_hash': type_hash})
+        self._topics[name] = {'channel': channel, 'type': msgtype, 'qos': qos,
+                              'hash': type_hash, 'count': 0}
+
+    def write(self, name, t_ns, data, sequence=0):
+        """Append CDR bytes of a registered topic at time t_ns."""
+        topic = self._topics[name]
+        self._mcap.add_message(channel_id=topic['channel'], log_time=t_ns, publish_time=t_ns,
+                               sequence=sequence, data=data)
+        topic['count'] += 1
+        self._first = t_ns if self._first is None else min(self._first, t_ns)
+        self._last = t_ns if self._last is None else max(self._last, t_ns)
+
+    def close(self):
+        """Finish the MCAP file (summary, statistics) and write metadata.yaml."""
+        if self._file.closed:
+            return
+        info = self._bag_metadata()
+        self._mcap.add_metadata('rosbag2', {'serialized_metadata': yaml.safe_dump(
+            {'rosbag2_bagfile_information': info}, sort_keys=False)})
+        if self._run_metadata:
+            self._mcap.add_metadata(RUN_METADATA, self._run_metadata)
+        self._mcap.finish()
+        self._file.close()
+        with open(self.path / 'metadata.yaml', 'w', encoding='utf-8') as f:
+            yaml.safe_dump({'rosbag2_bagfile_information': info}, f, sort_keys=False)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def _bag_metadata(self):
+        start = self._first or 0
+        duration = (self._last or 0) - start
+        count = sum(t['count'] for t in self._topics.values())
+        return {
+            'version': 9,
+            'storage_identifier': 'mcap',
+            'duration': {'nanoseconds': duration},
+            'starting_time': {'nanoseconds_since_epoch': start},
+            'message_count': count,
+            'topics_with_message_count': [
+                {'topic_metadata': {'name': name, 'type': t['type'],
+                                    'serialization_format': 'cdr',
+                                    'offered_qos_profiles': t['qos'],
+                                    'type_description_hash': t['hash']},
+                 'message_count': t['count']}
+                for name, t in self._topics.items()],
+            'compression_format': '',
+            'compression_mode': '',
+            'relative_file_paths': [self.file_name],
+            'files': [{'path': self.file_name,
+                       'starting_time': {'nanoseconds_since_epoch': start},
+                       'duration': {'nanoseconds': duration}, 'message_count': count}],
+            'custom_data': {k: v for k, v in self._run_metadata.items() if k != 'scenario'},
+            'ros_distro': 'kilted',
+        }
+
+
+class BagReader:
+    """Read a log written by BagWriter (or any rosbag2 MCAP directory or bare .mcap file)."""
+
+    def __init__(self, path):
+        path = Path(path)
+        if path.is_dir():
+            files = sorted(path.glob('*.mcap'))
+            if not files:
+                raise RefuelError(f'{path}: no .mcap file in this directory; is it a log?')
+            self.mcap_path = files[0]
+        elif path.is_file():
+            self.mcap_path = path
+        else:
+            raise RefuelError(f'{path}: no such log (give a log directory or a .mcap file)')
+        self.path = path
+        with open(self.mcap_path, 'rb') as f:
+            reader = make_reader(f)
+            try:
+                summary = reader.get_summary()
+                self.metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+            except Exception as exc:  # mcap raises several types for a truncated file
+                raise RefuelError(f'{self.mcap_path}: not a complete MCAP file ({exc}); '
+                                  'was the writer stopped before it finished?') from None
+        if summary is None:
+            raise RefuelError(f'{self.mcap_path}: MCAP file has no summary section')
+        self.topics = {c.topic: summary.schemas[c.schema_id].name
+                       for c in summary.channels.values()}
+        self.counts = {summary.channels[cid].topic: n
+                       for cid, n in summary.statistics.channel_message_counts.items()}
+
+    @property
+    def scenario_text(self):
+        """The scenario YAML the run was made from, or None."""
+        return self.metadata.get(RUN_METADATA, {}).get('scenario')
+
+    def raw_messages(self, topics=None):
+        """Yield (topic, log_time_ns, cdr_bytes) in log-time order."""
+        with open(self.mcap_path, 'rb') as f:
+            for _, channel, message in make_reader(f).iter_messages(topics=topics):
+                yield channel.topic, message.log_time, message.data
+
+    def messages(self, topics=None):
+        """Yield (topic, log_time_ns, decoded message) in log-time order."""
+        for topic, t_ns, data in self.raw_messages(topics):
+            yield topic, t_ns, types.deserialize(data, self.topics[topic])

@@ -1,0 +1,38 @@
+"""The refuel command: runs, summary, and errors without tracebacks."""
+import subprocess
+import sys
+
+from refuel_ros.cli import main
+from refuel_ros.log import BagReader
+
+
+def test_simulate_default_scenario_writes_log_and_summary(tmp_path, capsys):
+    out = tmp_path / 'demo'
+    assert main(['simulate', '--duration', '120', '--out', str(out)]) == 0
+    text = capsys.readouterr().out
+    assert 'scenario      oe_astro_nextsat' in text
+    assert '|H| drift' in text and 'transferred   1.200 kg' in text
+    bag = BagReader(out)
+    assert bag.counts['/refuel/attitude'] == 121
+    assert bag.metadata['refuel_ros']['generator'] == 'refuel simulate'
+
+
+def test_fixed_step_run_reports_event(capsys):
+    assert main(['simulate', 'oe_astro_nextsat', '--step', '0.1', '--duration', '1500',
+                 '--rate', '0.1']) == 0
+    assert 'flow stopped  at t = 1450.000 s: amount transferred' in capsys.readouterr().out
+
+
+def test_errors_exit_2_with_one_line_and_no_traceback(tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('version: 1\nname: x\nbodies: 3\n')
+    proc = subprocess.run([sys.executable, '-m', 'refuel_ros', 'simulate', str(bad)],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == f'refuel: error: {bad}: bodies: must be a non-empty list'
+    assert 'Traceback' not in proc.stderr
+
+
+def test_scenarios_lists_descriptions(capsys):
+    assert main(['scenarios']) == 0
+    assert 'trmm_55 ' in capsys.readouterr().out

@@ -1,0 +1,110 @@
+"""Scenario loading and validation: every built-in loads; bad files fail with a clear key."""
+import copy
+
+import pytest
+import yaml
+
+from refuel_ros.errors import ScenarioError
+from refuel_ros.scenario import (
+    DEFAULT_SCENARIO, builtin_names, load_scenario, parse_scenario, scenario_dir)
+
+MISSION_CASES = ['oe_astro_nextsat', 'trmm_100', 'trmm_85', 'trmm_70', 'trmm_55',
+                 'centaur_0p5', 'centaur_1', 'centaur_2p5', 'centaur_10']
+
+
+def _base():
+    return yaml.safe_load((scenario_dir() / 'oe_astro_nextsat.yaml').read_text())
+
+
+def _error(data):
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(yaml.safe_dump(data), source='bad.yaml')
+    return str(info.value)
+
+
+def test_every_mission_case_is_built_in_and_loads():
+    assert set(MISSION_CASES) <= set(builtin_names())
+    assert DEFAULT_SCENARIO in builtin_names()
+    for name in MISSION_CASES:
+        sc = load_scenario(name)
+        assert sc.name == name and sc.description
+        assert sc.text.startswith('#')  # the file itself, comments included, for logs
+
+
+def test_trmm_amounts_are_the_thesis_percentages():
+    for pct in (100, 85, 70, 55):
+        assert load_scenario(f'trmm_{pct}').transfer.amount == pytest.approx(890 * pct / 100)
+
+
+def test_centaur_rates_are_the_thesis_cases():
+    rates = {n: load_scenario(n).transfer.rate for n in MISSION_CASES if 'centaur' in n}
+    assert sorted(rates.values()) == [0.5, 1.0, 2.5, 10.0]
+
+
+def test_unknown_scenario_name_lists_the_choices():
+    with pytest.raises(ScenarioError, match='choose one of .*trmm_100'):
+        load_scenario('trmm_101')
+
+
+@pytest.mark.parametrize('edit, expected', [
+    (lambda d: d['bodies'][1].update(mass=-3.0), r'bad.yaml: bodies\[1\].mass: must be > 0'),
+    (lambda d: d['bodies'][0].update(colour='red'), r'bodies\[0\].colour: unknown key'),
+    (lambda d: d['orbit'].update(inclination=46.0), r'orbit.inclination: .*use inclination_deg'),
+    (lambda d: d['tanks'][1].update(fuel=50.0), r'tanks\[1\].fuel: fuel 50 kg exceeds'),
+    (lambda d: d['tanks'][0].update(body='nowhere'), r"tanks\[0\].body: no body named 'nowhere'"),
+    (lambda d: d['transfer'].update(rate=0.5), r'transfer.rate: must be in \[0, 0.05\]'),
+    (lambda d: d['transfer'].update({'to': 'donor'}), r'transfer.to: a tank cannot transfer'),
+    (lambda d: d['bodies'][0].update(position=[0.0, 1.0]), r'bodies\[0\].position: .*3 numbers'),
+    (lambda d: d['bodies'][0].update(mass='heavy'), r'bodies\[0\].mass: must be a number'),
+    (lambda d: d['bodies'][0].update(mass=float('nan')), r'bodies\[0\].mass: must be finite'),
+    (lambda d: d.update(version=2), r'version: unsupported version 2'),
+    (lambda d: d.pop('transfer'), r'transfer: missing required key'),
+    (lambda d: d.pop('orbit'), r'attitude.frame: frame lvlh needs an orbit'),
+    (lambda d: d['attitude'].update(euler_321_deg=[0, 90, 0]), r'pitch must be within'),
+    (lambda d: d['bodies'][0]['shape'].update(type='sphere'), r'shape.type: must be one of'),
+])
+def test_bad_scenarios_name_file_key_and_problem(edit, expected):
+    data = copy.deepcopy(_base())
+    edit(data)
+    assert __import__('re').search(expected, _error(data)), _error(data)
+
+
+def test_environment_without_orbit_is_refused():
+    data = _base()
+    data.pop('orbit')
+    data['attitude']['frame'] = 'eci'
+    assert 'environment: environment torques (gravity_gradient, drag, srp) need an orbit' \
+        in _error(data)
+
+
+def test_singular_inertia_is_refused_with_a_fix():
+    data = _base()
+    for body in data['bodies']:
+        body['shape'] = {'type': 'point'}
+    for tank in data['tanks']:
+        tank.update(model='point', position=[-0.9 if tank['name'] == 'donor' else 0.5, 0, 0])
+    assert 'inertia about the centre of mass is singular' in _error(data)
+    assert 'give the bodies a box or cylinder shape' in _error(data)
+
+
+def test_yaml_syntax_and_duplicate_keys_are_reported():
+    with pytest.raises(ScenarioError, match='bad.yaml: not valid YAML'):
+        parse_scenario('version: 1\nname: [unclosed', source='bad.yaml')
+    with pytest.raises(ScenarioError, match="duplicate key 'name'"):
+        parse_scenario('version: 1\nname: a\nname: b\n', source='bad.yaml')
+
+
+def test_scientific_notation_without_sign_is_a_number():
+    text = (scenario_dir() / 'oe_astro_nextsat.yaml').read_text()
+    assert 'altitude: 490.0e3' in text
+    assert load_scenario('oe_astro_nextsat').orbit.altitude == 490e3
+
+
+def test_scenario_file_by_path(tmp_path):
+    path = tmp_path / 'mine.yaml'
+    data = _base()
+    data['name'] = 'mine'
+    path.write_text(yaml.safe_dump(data))
+    assert load_scenario(str(path)).name == 'mine'
+    with pytest.raises(ScenarioError, match='cannot read'):
+        load_scenario(str(tmp_path / 'missing.yaml'))
