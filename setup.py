@@ -34,6 +34,7 @@ setup(
     entry_points={
         'console_scripts': [
             'refuel = refuel_ros.cli:main',
+            'sim_node = refuel_ros.ros.sim_node:main',
         ],
     },
 )

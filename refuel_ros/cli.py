@@ -63,7 +63,7 @@ def run_simulation(sim, duration, rate_hz, step, rtol, progress):
         parts.append(part if not parts else part.rows(1))
         done += n
         progress(done, samples)
-    return Trajectory.concatenate(parts) if parts else sim.output()
+    return Trajectory.concatenate(parts) if parts else Trajectory.from_samples([sim.sample()])
 
 
 def summary(scenario, sim, tr, wall):

@@ -10,7 +10,7 @@ interface), ``stack_com`` stack axes at the moving centre of mass (where torques
 """
 import numpy as np
 
-from .dynamics.rotation import quat_to_matrix
+from .dynamics.rotation import rotate_to_body
 
 ATTITUDE = 'refuel/attitude'
 ANGULAR_VELOCITY = 'refuel/angular_velocity'
@@ -57,85 +57,117 @@ def stamp_ns(t):
 
 
 class MessageBuilder:
-    """Builds the messages of one output sample with the message classes of ``types``."""
+    """Fills the messages of one output sample, made with the message classes of ``types``.
 
-    def __init__(self, types, donor_index, receiver_index):
+    The messages are built once and refilled by every ``messages()`` call (all headers share one
+    stamp object), because constructing nested ROS messages costs more than the physics step:
+    publish or serialize them before the next call.
+    """
+
+    def __init__(self, types, donor_index, receiver_index, torque_sources):
         self.t = types
         self.donor = donor_index
         self.receiver = receiver_index
+        self._stamp = self._time(0)
+        t = types
+        self.attitude = t[TYPES[ATTITUDE]](header=self._header('eci'),
+                                           quaternion=self._quaternion((1.0, 0.0, 0.0, 0.0)))
+        self.omega = self._stamped_vector('stack')
+        self.euler = self._stamped_vector('eci')
+        self.inertia = t['geometry_msgs/msg/InertiaStamped'](
+            header=self._header('stack'), inertia=t['geometry_msgs/msg/Inertia'](
+                m=0.0, com=self._vector(), ixx=0.0, ixy=0.0, ixz=0.0, iyy=0.0, iyz=0.0,
+                izz=0.0))
+        dim = t['std_msgs/msg/MultiArrayDimension'](label=','.join(TRANSFER_LABELS),
+                                                     size=len(TRANSFER_LABELS),
+                                                     stride=len(TRANSFER_LABELS))
+        self.transfer = t[TYPES[TRANSFER]](
+            layout=t['std_msgs/msg/MultiArrayLayout'](dim=[dim], data_offset=0),
+            data=np.zeros(len(TRANSFER_LABELS)))
+        self.wrenches = {s: t[WRENCH](header=self._header('stack_com'),
+                                      wrench=t['geometry_msgs/msg/Wrench'](
+                                          force=self._vector(), torque=self._vector()))
+                         for s in torque_sources}
+        self.odometry = self._odometry_template()
+        self._clock = t[TYPES[CLOCK]](clock=self._stamp)
+
+    # ----------------------------------------------------------------------------- templates
 
     def _time(self, ns):
         return self.t['builtin_interfaces/msg/Time'](sec=ns // 1_000_000_000,
                                                     nanosec=ns % 1_000_000_000)
 
-    def _header(self, ns, frame):
-        return self.t['std_msgs/msg/Header'](stamp=self._time(ns), frame_id=frame)
+    def _header(self, frame):
+        return self.t['std_msgs/msg/Header'](stamp=self._stamp, frame_id=frame)
 
-    def _vector(self, v, kind='geometry_msgs/msg/Vector3'):
-        return self.t[kind](x=float(v[0]), y=float(v[1]), z=float(v[2]))
+    def _vector(self, kind='geometry_msgs/msg/Vector3'):
+        return self.t[kind](x=0.0, y=0.0, z=0.0)
 
     def _quaternion(self, q):
         w, x, y, z = (float(c) for c in q)
         return self.t['geometry_msgs/msg/Quaternion'](x=x, y=y, z=z, w=w)
 
-    def _stamped_vector(self, ns, frame, v):
-        return self.t['geometry_msgs/msg/Vector3Stamped'](header=self._header(ns, frame),
-                                                         vector=self._vector(v))
+    def _stamped_vector(self, frame):
+        return self.t['geometry_msgs/msg/Vector3Stamped'](header=self._header(frame),
+                                                         vector=self._vector())
 
-    def messages(self, row):
-        """[(topic, message)] for sample 0 of a Trajectory row, in publishing order."""
-        ns = stamp_ns(row.t[0])
+    def _odometry_template(self):
         t = self.t
-        out = [
-            (ATTITUDE, t[TYPES[ATTITUDE]](header=self._header(ns, 'eci'),
-                                          quaternion=self._quaternion(row.quaternion[0]))),
-            (ANGULAR_VELOCITY, self._stamped_vector(ns, 'stack', row.omega[0])),
-            (EULER, self._stamped_vector(ns, row.euler_frame, row.euler_321[0])),
-            (MASS_PROPERTIES, self._mass_properties(ns, row)),
-            (TRANSFER, self._transfer(row)),
-        ]
-        zero = t['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0)
-        for source, torque in row.torques.items():
-            wrench = t['geometry_msgs/msg/Wrench'](force=zero, torque=self._vector(torque[0]))
-            out.append((torque_topic(source), t[WRENCH](header=self._header(ns, 'stack_com'),
-                                                        wrench=wrench)))
-        out.append((ODOMETRY, self._odometry(ns, row)))
-        return out
+        pose = t['geometry_msgs/msg/Pose'](position=self._vector('geometry_msgs/msg/Point'),
+                                           orientation=self.attitude.quaternion)
+        twist = t['geometry_msgs/msg/Twist'](linear=self._vector(),
+                                            angular=self.omega.vector)
+        return t[TYPES[ODOMETRY]](
+            header=self._header('eci'), child_frame_id='stack',
+            pose=t['geometry_msgs/msg/PoseWithCovariance'](pose=pose, covariance=np.zeros(36)),
+            twist=t['geometry_msgs/msg/TwistWithCovariance'](twist=twist,
+                                                            covariance=np.zeros(36)))
+
+    # ----------------------------------------------------------------------------- filling
+
+    def set_stamp(self, t_sim):
+        """Set the shared header stamp to sim time t_sim (s)."""
+        ns = stamp_ns(t_sim)
+        self._stamp.sec = ns // 1_000_000_000
+        self._stamp.nanosec = ns % 1_000_000_000
 
     def clock(self, t_sim):
         """The /clock message for sim time t_sim (s)."""
-        return self.t[TYPES[CLOCK]](clock=self._time(stamp_ns(t_sim)))
+        self.set_stamp(t_sim)
+        return self._clock
 
-    def _mass_properties(self, ns, row):
-        i = row.inertia[0]
-        inertia = self.t['geometry_msgs/msg/Inertia'](
-            m=float(row.mass[0]), com=self._vector(row.com[0]),
-            ixx=float(i[0, 0]), ixy=float(i[0, 1]), ixz=float(i[0, 2]),
-            iyy=float(i[1, 1]), iyz=float(i[1, 2]), izz=float(i[2, 2]))
-        return self.t['geometry_msgs/msg/InertiaStamped'](header=self._header(ns, 'stack'),
-                                                         inertia=inertia)
+    def messages(self, sample):
+        """[(topic, message)] for one output Sample, in publishing order."""
+        self.set_stamp(sample.t)
+        q = sample.quaternion
+        quat = self.attitude.quaternion
+        quat.w, quat.x, quat.y, quat.z = q
+        _set(self.omega.vector, sample.omega)
+        self.euler.header.frame_id = sample.euler_frame
+        _set(self.euler.vector, sample.euler_321)
+        self._fill_inertia(sample)
+        self.transfer.data = np.array(
+            [sample.fuel[self.donor], sample.fuel[self.receiver], sample.flow_rate,
+             sample.transferred], dtype=np.float64)
+        out = [(ATTITUDE, self.attitude), (ANGULAR_VELOCITY, self.omega), (EULER, self.euler),
+               (MASS_PROPERTIES, self.inertia), (TRANSFER, self.transfer)]
+        for source, torque in sample.torques.items():
+            _set(self.wrenches[source].wrench.torque, torque)
+            out.append((torque_topic(source), self.wrenches[source]))
+        # nav_msgs wants the twist in the child frame: linear velocity in stack axes.
+        _set(self.odometry.pose.pose.position, sample.position)
+        _set(self.odometry.twist.twist.linear, rotate_to_body(q, sample.velocity))
+        out.append((ODOMETRY, self.odometry))
+        return out
 
-    def _transfer(self, row):
-        t = self.t
-        dim = t['std_msgs/msg/MultiArrayDimension'](label=','.join(TRANSFER_LABELS),
-                                                     size=len(TRANSFER_LABELS),
-                                                     stride=len(TRANSFER_LABELS))
-        layout = t['std_msgs/msg/MultiArrayLayout'](dim=[dim], data_offset=0)
-        data = np.array([row.fuel[0, self.donor], row.fuel[0, self.receiver],
-                         row.flow_rate[0], row.transferred[0]], dtype=np.float64)
-        return t[TYPES[TRANSFER]](layout=layout, data=data)
+    def _fill_inertia(self, sample):
+        msg = self.inertia.inertia
+        i = sample.inertia
+        msg.m = sample.mass
+        _set(msg.com, sample.com)
+        msg.ixx, msg.ixy, msg.ixz = i[0]
+        msg.iyy, msg.iyz, msg.izz = i[1][1], i[1][2], i[2][2]
 
-    def _odometry(self, ns, row):
-        """COM position in eci, attitude, and (as nav_msgs wants) the twist in the child frame."""
-        t = self.t
-        v_body = quat_to_matrix(row.quaternion[0]).T @ row.velocity[0]
-        zeros = np.zeros(36)
-        pose = t['geometry_msgs/msg/Pose'](
-            position=self._vector(row.position[0], 'geometry_msgs/msg/Point'),
-            orientation=self._quaternion(row.quaternion[0]))
-        twist = t['geometry_msgs/msg/Twist'](linear=self._vector(v_body),
-                                            angular=self._vector(row.omega[0]))
-        return t[TYPES[ODOMETRY]](
-            header=self._header(ns, 'eci'), child_frame_id='stack',
-            pose=t['geometry_msgs/msg/PoseWithCovariance'](pose=pose, covariance=zeros),
-            twist=t['geometry_msgs/msg/TwistWithCovariance'](twist=twist, covariance=zeros.copy()))
+
+def _set(vector, values):
+    vector.x, vector.y, vector.z = values

@@ -194,6 +194,6 @@ def test_control_torque_changes_rate_as_inverse_inertia_predicts():
     tau = np.array([0.0, 2.0, 0.0])
     sim.set_control_torque(tau)
     sim.run_fixed(1.0, 0.01, 1.0)
-    inertia = sim.output().inertia[0]
+    inertia = np.array(sim.sample().inertia)
     np.testing.assert_allclose(sim.omega, np.linalg.solve(inertia, tau) * 1.0, rtol=1e-9,
                                atol=1e-15)

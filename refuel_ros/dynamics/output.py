@@ -1,34 +1,63 @@
-"""The simulator's output record: plain numpy arrays, one row per sample time.
+"""The simulator's output record: one ``Sample`` per output time, ``Trajectory`` for many.
 
-Nodes turn a row into messages (refuel_ros/ros), the log writer turns all rows into a rosbag2
-log (refuel_ros/log); both read only this record, so live and offline runs publish the same.
+Nodes turn a Sample into messages (refuel_ros/messages.py); the log writer does the same for
+every Sample of a Trajectory, so live and offline runs publish the same content.
+
+Units and frames (shared by both):
+
+t                 s since scenario start (sim time)
+quaternion        q_{eci<-stack}, Hamilton, scalar first (w, x, y, z)
+omega             rad/s, stack w.r.t. eci, stack axes
+euler_321         rad, (roll, pitch, yaw) of stack w.r.t. ``euler_frame`` (lvlh or eci)
+mass              kg, total (constant: the stack is closed)
+com               m, centre of mass in stack coordinates
+inertia           kg·m², about the COM, stack axes (3×3)
+fuel              kg per tank, in the order of ``tank_names``
+flow_rate         kg/s applied from donor to receiver after t
+transferred       kg moved from donor to receiver since t = 0
+torques           {source: N·m} about the COM, stack axes; ``mass_flow`` = −İω, ``control``
+                  as applied, ``total`` the sum of all sources
+angular_momentum  N·m·s, H_C = R_NB I_C ω in eci
+rotational_energy J, ½ ωᵀ I_C ω
+position          m, COM in eci (zeros without an orbit)
+velocity          m/s, COM in eci (zeros without an orbit)
 """
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
+
+_ARRAYS = ('t', 'quaternion', 'omega', 'euler_321', 'mass', 'com', 'inertia', 'fuel',
+           'flow_rate', 'transferred', 'angular_momentum', 'rotational_energy', 'position',
+           'velocity')
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One output time; vectors are float tuples, inertia a 3×3 tuple of rows."""
+
+    t: float
+    quaternion: tuple
+    omega: tuple
+    euler_321: tuple
+    mass: float
+    com: tuple
+    inertia: tuple
+    fuel: tuple
+    flow_rate: float
+    transferred: float
+    torques: dict
+    angular_momentum: tuple
+    rotational_energy: float
+    position: tuple
+    velocity: tuple
+    tank_names: tuple
+    euler_frame: str
 
 
 @dataclass(frozen=True)
 class Trajectory:
-    """Samples of the stack's state and every derived output. N = number of samples.
-
-    t                 (N,)       s since scenario start (sim time)
-    quaternion        (N, 4)     q_{eci<-stack}, Hamilton, scalar first (w, x, y, z)
-    omega             (N, 3)     rad/s, stack w.r.t. eci, stack axes
-    euler_321         (N, 3)     rad, (roll, pitch, yaw) of stack w.r.t. ``euler_frame``
-    mass              (N,)       kg, total (constant: the stack is closed)
-    com               (N, 3)     m, centre of mass in stack coordinates
-    inertia           (N, 3, 3)  kg·m², about the COM, stack axes
-    fuel              (N, nt)    kg per tank, in the order of ``tank_names``
-    flow_rate         (N,)       kg/s applied from donor to receiver after t
-    transferred       (N,)       kg moved from donor to receiver since t = 0
-    torques           {source: (N, 3)} N·m about the COM, stack axes; ``mass_flow`` = −İω,
-                                 ``control`` as applied, ``total`` their sum with the rest
-    angular_momentum  (N, 3)     N·m·s, H_C = R_NB I_C ω in eci
-    rotational_energy (N,)       J, ½ ωᵀ I_C ω
-    position          (N, 3)     m, COM in eci (zeros without an orbit)
-    velocity          (N, 3)     m/s, COM in eci (zeros without an orbit)
-    """
+    """The same quantities as Sample, stacked: numpy arrays with a leading axis of N samples
+    (t (N,), quaternion (N, 4), inertia (N, 3, 3), torques {source: (N, 3)}, ...)."""
 
     t: np.ndarray
     quaternion: np.ndarray
@@ -51,39 +80,44 @@ class Trajectory:
     def __len__(self):
         return len(self.t)
 
-    def row(self, i):
-        """Sample i as a Trajectory of length 1 (what a node publishes for one step)."""
-        i = i if i >= 0 else len(self) + i
-        return self.rows(i, i + 1)
+    @classmethod
+    def from_samples(cls, samples):
+        """Stack a non-empty sequence of Samples."""
+        first = samples[0]
+        values = {name: np.array([getattr(s, name) for s in samples], dtype=float)
+                  for name in _ARRAYS}
+        values['torques'] = {k: np.array([s.torques[k] for s in samples], dtype=float)
+                             for k in first.torques}
+        return cls(tank_names=first.tank_names, euler_frame=first.euler_frame, **values)
+
+    def sample(self, i):
+        """Sample i (what a node publishes for one step)."""
+        values = {name: _plain(getattr(self, name)[i]) for name in _ARRAYS}
+        values['torques'] = {k: tuple(v[i].tolist()) for k, v in self.torques.items()}
+        return Sample(tank_names=self.tank_names, euler_frame=self.euler_frame, **values)
 
     def rows(self, start, stop=None):
         """Samples start..stop-1 as a Trajectory."""
         sl = slice(start, stop)
-        return self._map(lambda a: a[sl])
+        values = {name: getattr(self, name)[sl] for name in _ARRAYS}
+        values['torques'] = {k: v[sl] for k, v in self.torques.items()}
+        return Trajectory(tank_names=self.tank_names, euler_frame=self.euler_frame, **values)
 
     @classmethod
     def concatenate(cls, parts):
         """Join trajectories sample-wise, in order."""
         first = parts[0]
-        values = {}
-        for f in fields(cls):
-            name = f.name
-            if name == 'torques':
-                values[name] = {k: np.concatenate([p.torques[k] for p in parts])
-                                for k in first.torques}
-            elif name in ('tank_names', 'euler_frame'):
-                values[name] = getattr(first, name)
-            else:
-                values[name] = np.concatenate([getattr(p, name) for p in parts])
-        return cls(**values)
+        values = {name: np.concatenate([getattr(p, name) for p in parts]) for name in _ARRAYS}
+        values['torques'] = {k: np.concatenate([p.torques[k] for p in parts])
+                             for k in first.torques}
+        return cls(tank_names=first.tank_names, euler_frame=first.euler_frame, **values)
 
-    def _map(self, fn):
-        values = {}
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if f.name == 'torques':
-                value = {k: fn(v) for k, v in value.items()}
-            elif isinstance(value, np.ndarray):
-                value = fn(value)
-            values[f.name] = value
-        return type(self)(**values)
+
+def _plain(value):
+    """numpy scalar -> float, array -> nested tuples of floats."""
+    if np.ndim(value) == 0:
+        return float(value)
+    if np.ndim(value) == 1:
+        return tuple(value.tolist())
+    return tuple(tuple(row) for row in value.tolist())
+

@@ -2,49 +2,71 @@
 
 Convention (PHYSICS.md §1.8, DESIGN.md §2): ``q = q_{N<-B}`` is scalar first, ``(w, x, y, z)``,
 and maps body (``stack``) components into inertial (``eci``) ones: ``v_N = q ⊗ v_B ⊗ q*``.
-ROS messages store the same rotation as ``(x, y, z, w)``; only ``ros/`` reorders.
+ROS messages store the same rotation as ``(x, y, z, w)``; only messages.py reorders.
+
+The ``*_rows`` functions work on Python floats (matrices as three row tuples): the simulator
+calls them once per output sample, where numpy's per-call overhead on 3×3 arrays would cost
+more than the arithmetic. The numpy-facing functions wrap them.
 """
+import math
+
 import numpy as np
 
 
-def quat_multiply(p, q):
-    """Hamilton product ``p ⊗ q`` of two scalar-first quaternions, shape (4,)."""
-    pw, px, py, pz = p
-    qw, qx, qy, qz = q
-    return np.array([
-        pw * qw - px * qx - py * qy - pz * qz,
-        pw * qx + px * qw + py * qz - pz * qy,
-        pw * qy - px * qz + py * qw + pz * qx,
-        pw * qz + px * qy - py * qx + pz * qw,
-    ])
+def quat_rows(q):
+    """Rows of R_NB for a unit quaternion q_{N<-B} (w, x, y, z), as float tuples.
+
+    R = (w² − v·v) E + 2 v vᵀ + 2 w [v×]   (PHYSICS.md §1.8)
+    """
+    w, x, y, z = q
+    return ((w * w + x * x - y * y - z * z, 2 * (x * y - w * z), 2 * (x * z + w * y)),
+            (2 * (x * y + w * z), w * w - x * x + y * y - z * z, 2 * (y * z - w * x)),
+            (2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z))
 
 
-def quat_conjugate(q):
-    """Inverse rotation of a unit quaternion."""
-    return np.array([q[0], -q[1], -q[2], -q[3]])
+def euler321_of_rows(r_nb):
+    """3-2-1 angles (roll, pitch, yaw) in rad of R_NB given as rows; pitch in [-pi/2, pi/2].
+
+    R_BN = R_NBᵀ = R1(roll) R2(pitch) R3(yaw): R_BN[0][2] = −sin(pitch),
+    R_BN[1][2] / R_BN[2][2] = tan(roll), R_BN[0][1] / R_BN[0][0] = tan(yaw).
+    """
+    return (math.atan2(r_nb[2][1], r_nb[2][2]),
+            -math.asin(min(1.0, max(-1.0, r_nb[2][0]))),
+            math.atan2(r_nb[1][0], r_nb[0][0]))
+
+
+def transpose_times(a, b):
+    """aᵀ b for 3×3 matrices given as rows."""
+    return tuple(tuple(a[0][i] * b[0][j] + a[1][i] * b[1][j] + a[2][i] * b[2][j]
+                       for j in range(3)) for i in range(3))
+
+
+def times_vector(a, v):
+    """a v for a 3×3 matrix given as rows."""
+    return tuple(r[0] * v[0] + r[1] * v[1] + r[2] * v[2] for r in a)
+
+
+def rotate_to_body(q, v):
+    """R_NBᵀ v (inertial -> body components) for one unit quaternion q and vector v."""
+    rows = quat_rows(tuple(float(c) for c in q))
+    return tuple(rows[0][i] * v[0] + rows[1][i] * v[1] + rows[2][i] * v[2] for i in range(3))
 
 
 def quat_to_matrix(q):
-    """Rotation matrix R_NB (body -> inertial) of unit quaternion(s) q_{N<-B}, shape (..., 4).
+    """R_NB (3, 3) of a unit quaternion q_{N<-B}."""
+    return np.array(quat_rows(tuple(float(c) for c in q)))
 
-    R = (w² − v·v) E + 2 v vᵀ + 2 w [v×]   (PHYSICS.md §1.8). Returns shape (..., 3, 3).
-    """
-    q = np.asarray(q, dtype=float)
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    rows = [
-        [w * w + x * x - y * y - z * z, 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), w * w - x * x + y * y - z * z, 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z],
-    ]
-    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
+
+def matrix_to_euler321(r_nb):
+    """3-2-1 angles (roll, pitch, yaw) in rad of a rotation matrix R_NB (3, 3)."""
+    return np.array(euler321_of_rows(np.asarray(r_nb, dtype=float).tolist()))
 
 
 def matrix_to_quat(r):
     """Unit quaternion (scalar first, w >= 0) of a rotation matrix R_NB (Shepperd's method)."""
     r = np.asarray(r, dtype=float)
     tr = np.trace(r)
-    candidates = (tr, r[0, 0], r[1, 1], r[2, 2])
-    k = int(np.argmax(candidates))
+    k = int(np.argmax((tr, r[0, 0], r[1, 1], r[2, 2])))
     if k == 0:
         s = 2.0 * np.sqrt(1.0 + tr)
         q = [0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s]
@@ -72,15 +94,6 @@ def euler321_to_matrix(roll, pitch, yaw):
         [cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct],
     ])
     return r_bn.T
-
-
-def matrix_to_euler321(r_nb):
-    """3-2-1 angles (roll, pitch, yaw) in rad of R_NB (..., 3, 3); pitch in [-pi/2, pi/2]."""
-    r_bn = np.swapaxes(np.asarray(r_nb, dtype=float), -1, -2)
-    pitch = -np.arcsin(np.clip(r_bn[..., 0, 2], -1.0, 1.0))
-    roll = np.arctan2(r_bn[..., 1, 2], r_bn[..., 2, 2])
-    yaw = np.arctan2(r_bn[..., 0, 1], r_bn[..., 0, 0])
-    return np.stack([roll, pitch, yaw], axis=-1)
 
 
 def euler321_rates(angles, omega):

@@ -16,12 +16,14 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..environment.orbit import CircularOrbit, lvlh_to_eci
+from ..environment.orbit import CircularOrbit, lvlh_rows, lvlh_to_eci
 from ..errors import InputError
 from .eom import InertiaPolynomial, derivative, rk4_step
 from .mass import TransferInertia
-from .output import Trajectory
-from .rotation import euler321_to_matrix, matrix_to_euler321, matrix_to_quat, quat_to_matrix
+from .output import Sample, Trajectory
+from .rotation import (
+    euler321_of_rows, euler321_to_matrix, matrix_to_quat, quat_rows, times_vector,
+    transpose_times)
 from .stack import FlowLimits, mass_model
 
 
@@ -46,17 +48,17 @@ class Simulator:
         self.tank_names = tuple(t.name for t in scenario.tanks)
         donor = scenario.tank_index(scenario.transfer.source)
         receiver = scenario.tank_index(scenario.transfer.target)
-        self._fuel0 = np.array([t.fuel for t in scenario.tanks])
-        self._fuel_direction = np.zeros(len(self.tank_names))
-        self._fuel_direction[[donor, receiver]] = (-1.0, 1.0)
-        self.transfer_inertia = TransferInertia.from_model(self.model, self._fuel0, donor,
-                                                           receiver)
+        fuel0 = np.array([t.fuel for t in scenario.tanks])
+        direction = np.zeros(len(self.tank_names))
+        direction[[donor, receiver]] = (-1.0, 1.0)
+        self._fuel0, self._fuel_direction = tuple(fuel0.tolist()), tuple(direction.tolist())
+        self.transfer_inertia = TransferInertia.from_model(self.model, fuel0, donor, receiver)
         self._poly = InertiaPolynomial(self.transfer_inertia)
-        props = self.model.properties(self._fuel0)
-        self.total_mass = props.mass
-        self._com0 = props.com
-        self._com_shift = (self.model.tank_position[receiver]
-                           - self.model.tank_position[donor]) / props.mass
+        props = self.model.properties(fuel0)
+        self.total_mass = float(props.mass)
+        self._com0 = tuple(props.com.tolist())
+        self._com_shift = tuple(((self.model.tank_position[receiver]
+                                  - self.model.tank_position[donor]) / props.mass).tolist())
         self.reset()
 
     # ----------------------------------------------------------------------------- state
@@ -92,7 +94,7 @@ class Simulator:
     @property
     def fuel(self):
         """Propellant per tank (nt,) kg, in scenario order."""
-        return self._fuel0 + self.transferred * self._fuel_direction
+        return np.array(self._fuel0) + self.transferred * np.array(self._fuel_direction)
 
     @property
     def flow_rate(self):
@@ -217,39 +219,48 @@ class Simulator:
 
     # ----------------------------------------------------------------------------- outputs
 
-    def output(self):
-        """The current state and every derived output as a Trajectory of length 1."""
-        return self.trajectory([self.t], [self._state], [self.flow_rate],
-                               [self.control_torque])
+    def sample(self):
+        """The current state and every derived output (a Sample)."""
+        return self._sample(self.t, self._state, self.flow_rate, self.control_torque)
 
     def trajectory(self, t, states, rates, controls):
-        """Outputs for sampled times (N,), states (N, 8), applied flows (N,), torques (N, 3)."""
-        t = np.asarray(t, dtype=float)
-        y = np.asarray(states, dtype=float).reshape(len(t), 8)
-        q = y[:, :4] / np.linalg.norm(y[:, :4], axis=1, keepdims=True)
-        omega, x = y[:, 4:7], y[:, 7]
-        rates = np.asarray(rates, dtype=float)
-        ti = self.transfer_inertia
-        xs = x[:, None, None]
-        inertia = ti.c0 + xs * (ti.c1 + xs * ti.c2)
-        inertia_dot = rates[:, None, None] * (ti.c1 + 2.0 * xs * ti.c2)
-        h_body = np.einsum('nij,nj->ni', inertia, omega)
-        torques = {'mass_flow': -np.einsum('nij,nj->ni', inertia_dot, omega),
-                   'control': np.asarray(controls, dtype=float).reshape(len(t), 3)}
-        torques['total'] = sum(torques.values())
-        r_nb = quat_to_matrix(q)
+        """Trajectory of sampled times (N,), states (N, 8), applied flows (N,), torques (N, 3)."""
+        return Trajectory.from_samples([
+            self._sample(float(ti), tuple(float(c) for c in y), float(r), tuple(u))
+            for ti, y, r, u in zip(t, states, rates, controls)])
+
+    def _sample(self, t, state, rate, control):
+        """Outputs for one state; plain floats throughout (see rotation.py for why)."""
+        q = state[:4]
+        norm = (q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2) ** 0.5
+        q = (q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm)
+        omega, x = state[4:7], state[7]
+        i6, idot6, _ = self._poly.at(x, rate)
+        inertia = _rows(i6)
+        h_body = times_vector(inertia, omega)
+        mass_flow = tuple(-c for c in times_vector(_rows(idot6), omega))
+        torques = {'mass_flow': mass_flow, 'control': tuple(control)}
+        torques['total'] = tuple(sum(parts) for parts in zip(*torques.values()))
+        r_nb = quat_rows(q)
         if self.orbit is not None:
             position, velocity = self.orbit.state(t)
-            r_frame = np.swapaxes(lvlh_to_eci(position, velocity), 1, 2) @ r_nb
+            r_frame = transpose_times(lvlh_rows(position, velocity), r_nb)
         else:
-            position, velocity = np.zeros((len(t), 3)), np.zeros((len(t), 3))
+            position = velocity = (0.0, 0.0, 0.0)
             r_frame = r_nb
-        return Trajectory(
-            t=t, quaternion=q, omega=omega, euler_321=matrix_to_euler321(r_frame),
-            mass=np.full(len(t), self.total_mass), com=self._com0 + x[:, None] * self._com_shift,
-            inertia=inertia, fuel=self._fuel0 + x[:, None] * self._fuel_direction,
-            flow_rate=rates, transferred=x, torques=torques,
-            angular_momentum=np.einsum('nij,nj->ni', r_nb, h_body),
-            rotational_energy=0.5 * np.einsum('ni,ni->n', omega, h_body),
+        return Sample(
+            t=t, quaternion=q, omega=tuple(omega), euler_321=euler321_of_rows(r_frame),
+            mass=self.total_mass,
+            com=tuple(c + x * s for c, s in zip(self._com0, self._com_shift)),
+            inertia=inertia, fuel=tuple(f + x * d for f, d in zip(self._fuel0,
+                                                                   self._fuel_direction)),
+            flow_rate=rate, transferred=x, torques=torques,
+            angular_momentum=times_vector(r_nb, h_body),
+            rotational_energy=0.5 * sum(w * h for w, h in zip(omega, h_body)),
             position=position, velocity=velocity, tank_names=self.tank_names,
             euler_frame='lvlh' if self.orbit is not None else 'eci')
+
+
+def _rows(s):
+    """6-tuple (xx, yy, zz, xy, xz, yz) -> 3×3 rows."""
+    return ((s[0], s[3], s[4]), (s[3], s[1], s[5]), (s[4], s[5], s[2]))

@@ -25,7 +25,7 @@ def write_trajectory(path, trajectory, scenario, progress=None, **info):
     """
     tr = scenario.transfer
     builder = MessageBuilder(types.message_classes(), scenario.tank_index(tr.source),
-                             scenario.tank_index(tr.target))
+                             scenario.tank_index(tr.target), tuple(trajectory.torques))
     topics = output_topics(trajectory.torques)
     count = 0
     with BagWriter(path, run_metadata(scenario, **info)) as bag:
@@ -33,10 +33,10 @@ def write_trajectory(path, trajectory, scenario, progress=None, **info):
             qos = [qos_profile(reliable=False, depth=1)] if topic == CLOCK else None
             bag.add_topic(absolute(topic), msgtype, qos=qos)
         for i in range(len(trajectory)):
-            row = trajectory.row(i)
-            ns = stamp_ns(row.t[0])
-            bag.write(CLOCK, ns, types.serialize(builder.clock(row.t[0]), topics[CLOCK]))
-            for topic, msg in builder.messages(row):
+            sample = trajectory.sample(i)
+            ns = stamp_ns(sample.t)
+            bag.write(CLOCK, ns, types.serialize(builder.clock(sample.t), topics[CLOCK]))
+            for topic, msg in builder.messages(sample):
                 bag.write(absolute(topic), ns, types.serialize(msg, topics[topic]))
             count += len(topics)
             if progress is not None:

@@ -1,0 +1,25 @@
+"""sim_node's in-process recording (`record` parameter): its outputs and the inputs it received,
+written with the log writer straight from the node, so nothing a DDS hop drops is missing."""
+from rclpy.serialization import serialize_message
+
+from ..log.bag import BagWriter, qos_profile
+from ..log.offline import run_metadata
+
+
+class NodeRecording:
+    """A log being written by a running node; log time is the sim time of each message."""
+
+    def __init__(self, path, scenario, **info):
+        self.bag = BagWriter(path, run_metadata(scenario, generator='sim_node', **info))
+        self.count = 0
+
+    def add_topic(self, name, msgtype, reliable=True):
+        self.bag.add_topic(name, msgtype, qos=[qos_profile(reliable=reliable,
+                                                           depth=10 if reliable else 1)])
+
+    def write(self, name, t_ns, message):
+        self.bag.write(name, t_ns, serialize_message(message))
+        self.count += 1
+
+    def close(self):
+        self.bag.close()

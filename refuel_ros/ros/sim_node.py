@@ -1,0 +1,456 @@
+"""sim_node: the docked-stack Simulator as a ROS 2 node (DESIGN.md §3).
+
+Run:  ros2 run refuel_ros sim_node [--ros-args -p scenario:=trmm_100 -p real_time_factor:=0]
+
+The node is a thin adapter: it owns a Simulator, steps it at ``rate_hz`` and publishes every
+output with header stamps in sim time (the value on /clock). It paces itself on the steady clock,
+never on sim time, so it must not be given use_sim_time. The integration loop runs in the main
+thread and spins the executor between steps (ROS2.md §2.4): this keeps a lockstep wait from
+blocking the subscription that ends it.
+"""
+import math
+import sys
+import time
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Vector3Stamped
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from std_msgs.msg import Float64
+from std_srvs.srv import SetBool, Trigger
+
+from ..dynamics import Simulator
+from ..errors import RefuelError
+from ..messages import (
+    CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, MessageBuilder, output_topics, stamp_ns)
+from ..scenario import DEFAULT_SCENARIO, load_scenario
+from .inputs import InputGate
+from .recording import NodeRecording
+from .types import RclpyTypes
+
+LOCKSTEP_REPUBLISH_S = 1.0  # wall seconds between re-publications while no controller answers
+SPIN_PERIOD_S = 0.005  # running flat out, serve callbacks at least this often (wall seconds)
+
+
+def _float_range(low, high, description, read_only=False):
+    return ParameterDescriptor(description=description, read_only=read_only,
+                               floating_point_range=[FloatingPointRange(
+                                   from_value=low, to_value=high, step=0.0)])
+
+
+PARAMETERS = {
+    # name: (default, descriptor)
+    'scenario': (DEFAULT_SCENARIO, ParameterDescriptor(
+        description='built-in scenario name or path to a scenario .yaml', read_only=True)),
+    'rate_hz': (100.0, _float_range(0.1, 10000.0, 'integration and output steps per sim '
+                                    'second', read_only=True)),
+    'real_time_factor': (1.0, _float_range(0.0, 1000.0, 'sim seconds per wall second; '
+                                           '0 runs as fast as possible')),
+    'lockstep': (False, ParameterDescriptor(
+        description='wait for a control_torque stamped with each step before the next',
+        read_only=True)),
+    'lockstep_timeout_s': (1.0, _float_range(0.001, 60.0, 'wall seconds to wait for the '
+                                             'controller in lockstep before holding')),
+    'publish_clock': (True, ParameterDescriptor(description='publish /clock every step')),
+    'control_timeout_s': (1.0, _float_range(0.0, 3600.0, 'sim seconds after which a control '
+                                            'torque is dropped to zero (0: never)')),
+    'max_control_torque': (10.0, _float_range(0.0, 1.0e6, 'control torque norm limit, N·m')),
+    'duration_s': (0.0, _float_range(0.0, 1.0e9, 'sim seconds to run, 0 = until stopped',
+                                     read_only=True)),
+    'record': ('', ParameterDescriptor(description='log directory to write (rosbag2 MCAP) '
+                                       'with every output and input; empty: none',
+                                       read_only=True)),
+    'state_reliability': ('reliable', ParameterDescriptor(
+        description='QoS reliability of the state topics: reliable or best_effort',
+        read_only=True)),
+    'status_period_s': (5.0, _float_range(0.0, 3600.0, 'wall seconds between status log '
+                                          'lines (0: none)', read_only=True)),
+}
+
+
+class SimNode(Node):
+    """Publishes the docked stack's state each step; takes flow and torque commands."""
+
+    def __init__(self, **kwargs):
+        super().__init__('sim_node', **kwargs)
+        for name, (default, descriptor) in PARAMETERS.items():
+            self.declare_parameter(name, default, descriptor)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        if self.get_parameter('use_sim_time').value:
+            raise RefuelError('sim_node produces sim time; do not set use_sim_time on it')
+        if p['state_reliability'] not in ('reliable', 'best_effort'):
+            raise RefuelError('state_reliability must be reliable or best_effort')
+
+        self.scenario = load_scenario(p['scenario'])
+        self.sim = Simulator(self.scenario)
+        self.dt = 1.0 / p['rate_hz']
+        self.rtf = p['real_time_factor']
+        self.lockstep = p['lockstep']
+        self.lockstep_timeout = p['lockstep_timeout_s']
+        self.publish_clock = p['publish_clock']
+        self.control_timeout = p['control_timeout_s']
+        self.duration = p['duration_s']
+        self.gate = InputGate(p['max_control_torque'])
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+
+        first = self.sim.sample()
+        self.torque_sources = tuple(first.torques)
+        self._last_spin = 0.0
+        tr = self.scenario.transfer
+        self.builder = MessageBuilder(RclpyTypes(), self.scenario.tank_index(tr.source),
+                                      self.scenario.tank_index(tr.target), self.torque_sources)
+        self._create_interfaces(p)
+        self.recording = None
+        if p['record']:
+            self.recording = NodeRecording(p['record'], self.scenario, rate_hz=p['rate_hz'],
+                                           lockstep=self.lockstep)
+            self._register_recording()
+
+        self._reset_run_state()
+        self._publish(first)
+        self.get_logger().info(
+            f'scenario {self.scenario.name}: {self.scenario.description}; '
+            f'{p["rate_hz"]:g} Hz, real_time_factor {self.rtf:g}'
+            + (', lockstep' if self.lockstep else '')
+            + (f', recording to {p["record"]}' if self.recording else ''))
+        missing = self.scenario.environment.enabled()
+        if missing:
+            self.get_logger().warning(f'environment torques not modelled in this version: '
+                                      f'{", ".join(missing)}; running torque-free')
+
+    # ----------------------------------------------------------------------------- interfaces
+
+    def _create_interfaces(self, p):
+        reliability = (ReliabilityPolicy.RELIABLE if p['state_reliability'] == 'reliable'
+                       else ReliabilityPolicy.BEST_EFFORT)
+        state_qos = QoSProfile(depth=10, reliability=reliability)
+        clock_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
+                               history=HistoryPolicy.KEEP_LAST)
+        types = RclpyTypes()
+        self.pubs = {}
+        for topic, msgtype in output_topics(self.torque_sources).items():
+            qos = clock_qos if topic == CLOCK else state_qos
+            self.pubs[topic] = self.create_publisher(types[msgtype], topic, qos)
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_subscription(Vector3Stamped, CONTROL_TORQUE, self._on_control_torque, 10)
+        self.create_subscription(Float64, FLOW_RATE_CMD, self._on_flow_rate, 10)
+        self.create_service(Trigger, 'refuel/reset', self._on_reset)
+        self.create_service(SetBool, 'refuel/pause', self._on_pause)
+        self.create_service(Trigger, 'refuel/step', self._on_step)
+        self.create_timer(1.0, self._publish_diagnostics, clock=self.steady)
+        if p['status_period_s'] > 0.0:
+            self.create_timer(p['status_period_s'], self._log_status, clock=self.steady)
+
+    def _register_recording(self):
+        for topic, msgtype in output_topics(self.torque_sources).items():
+            self.recording.add_topic(self.pubs[topic].topic_name, msgtype,
+                                     reliable=topic != CLOCK)
+        self.recording.add_topic(self._resolve(CONTROL_TORQUE),
+                                 'geometry_msgs/msg/Vector3Stamped')
+        self.recording.add_topic(self._resolve(FLOW_RATE_CMD), 'std_msgs/msg/Float64')
+
+    def _resolve(self, topic):
+        return self.resolve_topic_name(topic)
+
+    def _on_set_parameters(self, params):
+        for param in params:
+            if param.name == 'real_time_factor':
+                self.rtf = param.value
+                self._schedule_from_now()
+            elif param.name == 'lockstep_timeout_s':
+                self.lockstep_timeout = param.value
+            elif param.name == 'publish_clock':
+                self.publish_clock = param.value
+            elif param.name == 'control_timeout_s':
+                self.control_timeout = param.value
+            elif param.name == 'max_control_torque':
+                self.gate.max_torque = param.value
+        return SetParametersResult(successful=True)
+
+    # ----------------------------------------------------------------------------- callbacks
+
+    def _on_control_torque(self, msg):
+        values = (msg.vector.x, msg.vector.y, msg.vector.z)
+        torque, why = self.gate.torque(msg.header.frame_id, values)
+        self._record_input(CONTROL_TORQUE, msg)
+        if torque is None:
+            self.get_logger().warning(f'control torque rejected: {why}',
+                                      throttle_duration_sec=2.0)
+            return
+        if self.lockstep:
+            stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            if stamp != self.awaiting:
+                self.gate.rejected['lockstep_stamp_mismatch'] += 1
+                self.get_logger().warning('lockstep: torque stamped for another step ignored',
+                                          throttle_duration_sec=2.0)
+                return
+            self.awaiting = None
+            self.controller_answered = True
+        self.sim.set_control_torque(torque)
+        self.torque_received_at = self.sim.t
+        self.controller_state = 'fresh'
+
+    def _on_flow_rate(self, msg):
+        self._record_input(FLOW_RATE_CMD, msg)
+        rate, why = self.gate.flow(msg.data, self.sim.limits)
+        if rate is None:
+            self.get_logger().warning(f'flow-rate command rejected: {why}',
+                                      throttle_duration_sec=2.0)
+            return
+        if rate != msg.data:
+            self.get_logger().warning(
+                f'flow-rate command {msg.data:g} kg/s clamped to {rate:g} kg/s (scenario '
+                f'limits [{self.sim.limits.min_rate:g}, {self.sim.limits.max_rate:g}])',
+                throttle_duration_sec=2.0)
+        self.sim.set_flow_rate(rate)
+        reason = self.sim.flow_stop_reason
+        if reason and rate != 0.0:
+            self.get_logger().warning(f'flow command {rate:g} kg/s cannot run: {reason}',
+                                      throttle_duration_sec=2.0)
+
+    def _on_reset(self, request, response):
+        self.sim.reset()
+        self._reset_run_state(keep_controller=True)
+        self._publish(self.sim.sample())
+        response.success, response.message = True, 'reset to the scenario\'s initial state'
+        return response
+
+    def _on_pause(self, request, response):
+        self.paused = bool(request.data)
+        if not self.paused:
+            self._schedule_from_now()
+        response.success = True
+        response.message = 'paused' if self.paused else 'running'
+        return response
+
+    def _on_step(self, request, response):
+        if not self.paused:
+            response.success = False
+            response.message = 'not paused: call refuel/pause with data: true first'
+            return response
+        self._advance()
+        response.success, response.message = True, f't = {self.sim.t:.6f} s'
+        return response
+
+    def _record_input(self, topic, msg):
+        if self.recording is not None:
+            self.recording.write(self._resolve(topic), stamp_ns(self.sim.t), msg)
+
+    # ----------------------------------------------------------------------------- the step
+
+    def _reset_run_state(self, keep_controller=False):
+        self.steps = 0
+        self.late_steps = 0
+        self.paused = False
+        self.done = False
+        self.awaiting = stamp_ns(self.sim.t) if self.lockstep else None
+        self.await_started = time.monotonic()
+        self.last_republish = time.monotonic()
+        if not keep_controller:
+            self.controller_answered = False
+            self.controller_state = 'none'
+        self.torque_received_at = None
+        self.lockstep_timeouts = 0
+        self._timeout_warned = False
+        self._rtf_window = (time.monotonic(), self.sim.t)
+        self.achieved_rtf = 0.0
+        self._schedule_from_now()
+
+    def _schedule_from_now(self):
+        self.schedule_origin = (time.monotonic(), self.steps)
+
+    def _next_due(self):
+        """Wall (monotonic) time at which the next step is due under real_time_factor."""
+        wall0, step0 = self.schedule_origin
+        return wall0 + (self.steps + 1 - step0) * self.dt / self.rtf
+
+    def tick(self):
+        """Do what is due now (at most one step); return seconds until something is next due."""
+        if self.done or self.paused:
+            return 0.1
+        now = time.monotonic()
+        if self.awaiting is not None:
+            wait = self._lockstep_wait(now)
+            if wait is not None:
+                return wait
+        if self.rtf > 0.0:
+            due = self._next_due()
+            if now < due:
+                return due - now
+            lateness = now - due
+            if lateness > 0.5 * self.dt / self.rtf:
+                self.late_steps += 1
+            if lateness > 1.0:  # far behind (debugger, suspend): do not try to catch up
+                self._schedule_from_now()
+        self._advance()
+        return 0.0
+
+    def _lockstep_wait(self, now):
+        """None when the step may go ahead, else seconds to wait (republishing if needed)."""
+        if not self.controller_answered:
+            if now - self.last_republish >= LOCKSTEP_REPUBLISH_S:
+                self.last_republish = now
+                self._publish(self.sim.sample())
+            return LOCKSTEP_REPUBLISH_S - (now - self.last_republish)
+        remaining = self.lockstep_timeout - (now - self.await_started)
+        if remaining > 0.0:
+            return remaining
+        self.lockstep_timeouts += 1
+        if not self._timeout_warned:
+            self._timeout_warned = True
+            self.get_logger().warning(
+                f'lockstep: no control torque for t = {self.sim.t:.6f} s within '
+                f'{self.lockstep_timeout:g} s; holding the last command and going on '
+                '(warned once; counted on /diagnostics)')
+        self.awaiting = None
+        return None
+
+    def _advance(self):
+        """One integration step, then publish its outputs."""
+        self._expire_stale_torque()
+        self.sim.step(self.dt)
+        self.steps += 1
+        if self.sim.events and self.sim.events[-1][0] > self.sim.t - self.dt:
+            t_event, reason = self.sim.events[-1]
+            self.get_logger().info(f'flow stopped at t = {t_event:.3f} s: {reason}')
+        self._publish(self.sim.sample())
+        if self.lockstep:
+            self.awaiting = stamp_ns(self.sim.t)
+            self.await_started = time.monotonic()
+        if self.duration > 0.0 and self.sim.t >= self.duration - 1e-9:
+            self.done = True
+            self.get_logger().info(f'duration {self.duration:g} s reached')
+
+    def _expire_stale_torque(self):
+        if self.lockstep or self.control_timeout <= 0.0 or self.torque_received_at is None:
+            return
+        if self.sim.t - self.torque_received_at > self.control_timeout:
+            self.sim.set_control_torque((0.0, 0.0, 0.0))
+            self.torque_received_at = None
+            self.controller_state = 'stale'
+            self.get_logger().warning(
+                f'control torque older than {self.control_timeout:g} s (sim time): '
+                'dropped to zero')
+
+    def _publish(self, sample):
+        ns = stamp_ns(sample.t)
+        if self.publish_clock:
+            clock = self.builder.clock(sample.t)
+            self.pubs[CLOCK].publish(clock)
+            self._record(CLOCK, ns, clock)
+        for topic, msg in self.builder.messages(sample):
+            self.pubs[topic].publish(msg)
+            self._record(topic, ns, msg)
+
+    def _record(self, topic, ns, msg):
+        if self.recording is not None:
+            self.recording.write(self.pubs[topic].topic_name, ns, msg)
+
+    # ----------------------------------------------------------------------------- reporting
+
+    def _measure_rtf(self):
+        wall0, sim0 = self._rtf_window
+        now = time.monotonic()
+        if now - wall0 > 0.0:
+            self.achieved_rtf = (self.sim.t - sim0) / (now - wall0)
+        self._rtf_window = (now, self.sim.t)
+
+    def _publish_diagnostics(self):
+        self._measure_rtf()
+        stop = self.sim.flow_stop_reason
+        warn = [w for w, on in (
+            ('controller stale', self.controller_state == 'stale'),
+            ('lockstep timeouts', self.lockstep_timeouts > 0),
+            ('rejected inputs', sum(self.gate.rejected.values()) > 0),
+            (f'flow stopped: {stop}', stop is not None),
+            ('late steps', self.late_steps > 0)) if on]
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.WARN if warn else DiagnosticStatus.OK,
+            name='refuel_ros: sim_node', hardware_id=self.scenario.name,
+            message=', '.join(warn) if warn else 'running')
+        fuel = self.sim.fuel
+        values = {
+            'sim_time_s': f'{self.sim.t:.6f}', 'steps': self.steps,
+            'real_time_factor_target': self.rtf, 'real_time_factor_achieved':
+                f'{self.achieved_rtf:.3f}', 'late_steps': self.late_steps,
+            'paused': self.paused, 'lockstep': self.lockstep,
+            'lockstep_timeouts': self.lockstep_timeouts, 'controller': self.controller_state,
+            'flow_command_kg_s': self.sim.flow_command, 'flow_rate_kg_s': self.sim.flow_rate,
+            'flow_stop_reason': stop or '', 'transferred_kg': f'{self.sim.transferred:.6f}',
+        }
+        values.update({f'fuel_{n}_kg': f'{f:.6f}' for n, f in zip(self.sim.tank_names, fuel)})
+        for reason in ('wrong_frame', 'non_finite_torque', 'non_finite_flow',
+                       'lockstep_stamp_mismatch'):
+            values[f'rejected_{reason}'] = self.gate.rejected[reason]
+        values.update(self.gate.adjusted)
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        msg = DiagnosticArray(statuses=[status])
+        ns = stamp_ns(self.sim.t)
+        msg.header.stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+        self.diagnostics_pub.publish(msg)
+
+    def _log_status(self):
+        omega = self.sim.omega
+        self.get_logger().info(
+            f't = {self.sim.t:9.2f} s  rtf {self.achieved_rtf:6.2f}  moved '
+            f'{self.sim.transferred:9.3f} kg  flow {self.sim.flow_rate:.4g} kg/s  '
+            f'|w| {math.sqrt(float(omega @ omega)):.6f} rad/s'
+            + ('  [paused]' if self.paused else '')
+            + ('  [waiting for controller]' if self.awaiting is not None
+               and not self.controller_answered else ''))
+
+    # ----------------------------------------------------------------------------- lifetime
+
+    def spin_once(self, executor, max_wait=0.05):
+        """One turn of the loop: a step if due, then callbacks until the next thing is due.
+
+        Building the executor's wait set costs more than a step, so when steps are due back to
+        back (real_time_factor 0) callbacks are served every SPIN_PERIOD_S instead of per step.
+        """
+        wait = self.tick()
+        now = time.monotonic()
+        if wait > 0.0 or now - self._last_spin >= SPIN_PERIOD_S:
+            self._last_spin = now
+            executor.spin_once(timeout_sec=min(wait, max_wait))
+
+    def close(self):
+        """Finalise an active recording (safe to call twice, also after rclpy shut down)."""
+        if self.recording is not None:
+            self.recording.close()
+            text = f'recording finalised ({self.recording.count} messages)'
+            if self.context.ok():
+                self.get_logger().info(text)
+            else:  # after Ctrl-C the node's logger can no longer reach /rosout
+                print(f'[sim_node] {text}', file=sys.stderr)
+            self.recording = None
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = SimNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not node.done:
+            node.spin_once(executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RefuelError as exc:
+        rclpy.logging.get_logger('sim_node').fatal(str(exc))
+        code = 2
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
