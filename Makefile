@@ -1,4 +1,5 @@
-# Two commands for a newcomer: `make run` (the simulator) and `make test` (every test).
+# Two commands for a newcomer: `make run` (sim_node on the default scenario, Ctrl-C to stop)
+# and `make test` (every test).
 # Both create the virtual environment .venv on first use: ROS 2 Kilted wheels from PyPI
 # (requirements-ros.txt), pinned tools (requirements-dev.txt) and this package, editable.
 PYTHON ?= python3
@@ -9,6 +10,7 @@ STAMP := $(VENV)/.installed
 export AMENT_PREFIX_PATH := $(abspath $(VENV))$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))
 
 .PHONY: venv run simulate test bench clean
+ROS_ARGS ?=
 
 venv: $(STAMP)
 
@@ -16,10 +18,14 @@ $(STAMP): requirements-ros.txt requirements-dev.txt setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check \
 		-r requirements-ros.txt -r requirements-dev.txt
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps -e .
+	# PEP 660 editable install: console scripts in .venv/bin (setup.cfg's [develop]
+	# script_dir, which colcon needs, would otherwise send them to .venv/lib/refuel_ros).
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps \
+		--no-build-isolation --use-pep517 -e .
 	touch $@
 
-run: simulate
+run: $(STAMP)
+	$(BIN)/sim_node --ros-args --params-file config/sim_node.yaml $(ROS_ARGS)
 
 simulate: $(STAMP)
 	$(BIN)/refuel simulate oe_astro_nextsat --out runs/oe_$$(date +%Y%m%d_%H%M%S)
@@ -29,6 +35,7 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_dynamics.py
+	$(BIN)/python bench/bench_node.py
 
 clean:
 	rm -rf $(VENV) build install log runs .pytest_cache

@@ -391,7 +391,7 @@ class SimNode(Node):
             values[f'rejected_{reason}'] = self.gate.rejected[reason]
         values.update(self.gate.adjusted)
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        msg = DiagnosticArray(statuses=[status])
+        msg = DiagnosticArray(status=[status])
         ns = stamp_ns(self.sim.t)
         msg.header.stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
         self.diagnostics_pub.publish(msg)
@@ -447,6 +447,11 @@ def main(args=None):
     except RefuelError as exc:
         rclpy.logging.get_logger('sim_node').fatal(str(exc))
         code = 2
+    except Exception:
+        # A SIGINT/SIGTERM that lands mid-publish shuts the context down under us; rcl then
+        # raises from publish(). That is a clean stop, anything else is a real error.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.close()

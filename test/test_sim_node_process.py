@@ -1,0 +1,71 @@
+"""sim_node as users start it: the console script in its own process, stopped by a signal."""
+import os
+import select
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from refuel_ros.log import BagReader
+
+pytest.importorskip('rclpy')
+pytestmark = pytest.mark.ros
+
+
+def _start(ros_domain, *ros_args):
+    exe = shutil.which('sim_node', path=os.path.dirname(sys.executable))
+    if exe is None:
+        pytest.skip('sim_node console script not installed (pip install -e .)')
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_domain), PYTHONUNBUFFERED='1')
+    return subprocess.Popen([exe, '--ros-args', *ros_args], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+
+
+def _wait_for_line(proc, text, timeout=30.0):
+    """Read the child's output until a line contains text; return everything read."""
+    seen = []
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        ready, _, _ = select.select([proc.stdout], [], [], 0.1)
+        if ready:
+            line = proc.stdout.readline()
+            if not line:
+                break
+            seen.append(line)
+            if text in line:
+                return ''.join(seen)
+    proc.kill()
+    raise AssertionError(f'{text!r} not printed within {timeout} s:\n{"".join(seen)}')
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_signal_stops_node_cleanly_and_finalises_recording(ros_domain, tmp_path, sig):
+    log = tmp_path / 'rec'
+    proc = _start(ros_domain, '-p', 'real_time_factor:=0.0', '-p', f'record:={log}',
+                  '-p', 'status_period_s:=0.2')
+    _wait_for_line(proc, 'moved')  # status lines: it is stepping
+    _wait_for_line(proc, 'moved')
+    proc.send_signal(sig)
+    out, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 0, out
+    assert 'Traceback' not in out
+    bag = BagReader(log)
+    assert bag.counts['/refuel/attitude'] == bag.counts['/clock'] > 10
+    assert bag.metadata['refuel_ros']['generator'] == 'sim_node'
+    assert '/refuel/control_torque' in bag.topics
+
+
+def test_bad_scenario_exits_2_with_one_fatal_line(ros_domain):
+    proc = _start(ros_domain, '-p', 'scenario:=no_such_case')
+    out, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 2
+    assert "no built-in scenario 'no_such_case'" in out and 'Traceback' not in out
+
+
+def test_duration_ends_the_run_with_status_0(ros_domain):
+    proc = _start(ros_domain, '-p', 'real_time_factor:=0.0', '-p', 'duration_s:=2.0')
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 0 and 'duration 2 s reached' in out
