@@ -78,9 +78,9 @@ class MessageBuilder:
             header=self._header('stack'), inertia=t['geometry_msgs/msg/Inertia'](
                 m=0.0, com=self._vector(), ixx=0.0, ixy=0.0, ixz=0.0, iyy=0.0, iyz=0.0,
                 izz=0.0))
-        dim = t['std_msgs/msg/MultiArrayDimension'](label=','.join(TRANSFER_LABELS),
-                                                     size=len(TRANSFER_LABELS),
-                                                     stride=len(TRANSFER_LABELS))
+        n = len(TRANSFER_LABELS)
+        dimension = t['std_msgs/msg/MultiArrayDimension']
+        dim = dimension(label=','.join(TRANSFER_LABELS), size=n, stride=n)
         self.transfer = t[TYPES[TRANSFER]](
             layout=t['std_msgs/msg/MultiArrayLayout'](dim=[dim], data_offset=0),
             data=np.zeros(len(TRANSFER_LABELS)))
@@ -94,8 +94,8 @@ class MessageBuilder:
     # ----------------------------------------------------------------------------- templates
 
     def _time(self, ns):
-        return self.t['builtin_interfaces/msg/Time'](sec=ns // 1_000_000_000,
-                                                    nanosec=ns % 1_000_000_000)
+        sec, nanosec = divmod(ns, 1_000_000_000)
+        return self.t['builtin_interfaces/msg/Time'](sec=sec, nanosec=nanosec)
 
     def _header(self, frame):
         return self.t['std_msgs/msg/Header'](stamp=self._stamp, frame_id=frame)
@@ -108,20 +108,19 @@ class MessageBuilder:
         return self.t['geometry_msgs/msg/Quaternion'](x=x, y=y, z=z, w=w)
 
     def _stamped_vector(self, frame):
-        return self.t['geometry_msgs/msg/Vector3Stamped'](header=self._header(frame),
-                                                         vector=self._vector())
+        vector_stamped = self.t['geometry_msgs/msg/Vector3Stamped']
+        return vector_stamped(header=self._header(frame), vector=self._vector())
 
     def _odometry_template(self):
         t = self.t
         pose = t['geometry_msgs/msg/Pose'](position=self._vector('geometry_msgs/msg/Point'),
                                            orientation=self.attitude.quaternion)
-        twist = t['geometry_msgs/msg/Twist'](linear=self._vector(),
-                                            angular=self.omega.vector)
+        twist = t['geometry_msgs/msg/Twist'](linear=self._vector(), angular=self.omega.vector)
         return t[TYPES[ODOMETRY]](
             header=self._header('eci'), child_frame_id='stack',
             pose=t['geometry_msgs/msg/PoseWithCovariance'](pose=pose, covariance=np.zeros(36)),
-            twist=t['geometry_msgs/msg/TwistWithCovariance'](twist=twist,
-                                                            covariance=np.zeros(36)))
+            twist=t['geometry_msgs/msg/TwistWithCovariance'](
+                twist=twist, covariance=np.zeros(36)))
 
     # ----------------------------------------------------------------------------- filling
 

@@ -18,6 +18,8 @@ def _skip(directory, names):
     top = Path(directory) == SOURCE  # colcon's log/ at the top, not refuel_ros/log/
     return {n for n in names if (top and n in TOP_LEVEL_SKIP) or n == '__pycache__'
             or n.endswith('.egg-info')}
+
+
 SITE = f'lib/python{sys.version_info.major}.{sys.version_info.minor}/site-packages'
 
 
@@ -78,7 +80,8 @@ def test_pip_install_places_shim_and_share_data(tmp_path, ros_domain):
     src = _copy_source(tmp_path)
     prefix = tmp_path / 'prefix'
     proc = subprocess.run([sys.executable, '-m', 'pip', 'install', '--quiet', '--no-deps',
-                           '--no-build-isolation', '--disable-pip-version-check', '--ignore-installed',
+                           '--no-build-isolation', '--disable-pip-version-check',
+                           '--ignore-installed',
                            '--prefix', str(prefix), str(src)],
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout + proc.stderr

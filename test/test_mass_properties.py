@@ -19,7 +19,8 @@ def _model_with_products():
             {'name': 'b', 'mass': 120.0, 'shape': {'type': 'cylinder', 'radius': 0.4,
                                                    'length': 2.0, 'axis': 'y'},
              'position': [1.2, -0.3, 0.4]},
-            {'name': 'arm', 'mass': 40.0, 'shape': {'type': 'point'}, 'position': [0.2, 1.5, -0.7]},
+            {'name': 'arm', 'mass': 40.0, 'shape': {'type': 'point'},
+             'position': [0.2, 1.5, -0.7]},
         ],
         'tanks': [
             {'name': 'd', 'body': 'a', 'model': 'sphere', 'radius': 0.5,
@@ -107,4 +108,3 @@ def test_mission_inertia_matches_physics_reference(name, start, end):
     poly = TransferInertia.from_model(model, fuel, 0, 1)
     assert poly.inertia(0.0)[1, 1] == pytest.approx(start, rel=2e-3)
     assert poly.inertia(sc.transfer.amount)[1, 1] == pytest.approx(end, rel=2e-3)
-

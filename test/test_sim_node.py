@@ -90,7 +90,8 @@ def test_constant_control_torque_changes_rate_as_inverse_inertia_predicts(harnes
     inertia = np.array(h.node.sim.sample().inertia)
     expected = start_w + np.linalg.solve(inertia, [0.0, 0.5, 0.0]) * (h.node.sim.t - start_t)
     np.testing.assert_allclose(h.node.sim.omega, expected, rtol=1e-9, atol=1e-15)
-    h.spin_until(lambda: any(m.wrench.torque.y == 0.5 for m in h.received['refuel/torque/control']))
+    h.spin_until(lambda: any(m.wrench.torque.y == 0.5
+                             for m in h.received['refuel/torque/control']))
 
 
 def test_flow_command_moves_mass_as_the_mass_model_predicts(harness):

@@ -120,4 +120,3 @@ def _plain(value):
     if np.ndim(value) == 1:
         return tuple(value.tolist())
     return tuple(tuple(row) for row in value.tolist())
-

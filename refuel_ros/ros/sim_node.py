@@ -340,18 +340,16 @@ class SimNode(Node):
                 'dropped to zero')
 
     def _publish(self, sample):
-        ns = stamp_ns(sample.t)
-        if self.publish_clock:
-            clock = self.builder.clock(sample.t)
-            self.pubs[CLOCK].publish(clock)
-            self._record(CLOCK, ns, clock)
-        for topic, msg in self.builder.messages(sample):
-            self.pubs[topic].publish(msg)
-            self._record(topic, ns, msg)
-
-    def _record(self, topic, ns, msg):
+        """Publish one step's outputs; record them all first, so that a signal landing
+        mid-publish (rcl then raises) never leaves a step half-recorded."""
+        out = [(CLOCK, self.builder.clock(sample.t))] if self.publish_clock else []
+        out += self.builder.messages(sample)
         if self.recording is not None:
-            self.recording.write(self.pubs[topic].topic_name, ns, msg)
+            ns = stamp_ns(sample.t)
+            for topic, msg in out:
+                self.recording.write(self.pubs[topic].topic_name, ns, msg)
+        for topic, msg in out:
+            self.pubs[topic].publish(msg)
 
     # ----------------------------------------------------------------------------- reporting
 
@@ -458,4 +456,3 @@ def main(args=None):
             node.destroy_node()
         rclpy.try_shutdown()
     return code
-
