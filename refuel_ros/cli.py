@@ -103,10 +103,6 @@ def cmd_simulate(args):
         raise RefuelError('--duration and --rate must be positive')
     if args.step is not None and not args.step > 0.0:
         raise RefuelError('--step must be positive')
-    missing = scenario.environment.enabled()
-    if missing:
-        print(f'note: environment torques not modelled in this version: {", ".join(missing)}; '
-              'the run is torque-free', file=sys.stderr)
     sim = Simulator(scenario)
     progress = Progress('simulating')
     start = time.monotonic()

@@ -152,6 +152,7 @@ class MessageBuilder:
                (MASS_PROPERTIES, self.inertia), (TRANSFER, self.transfer)]
         for source, torque in sample.torques.items():
             _set(self.wrenches[source].wrench.torque, torque)
+            _set(self.wrenches[source].wrench.force, sample.forces[source])
             out.append((torque_topic(source), self.wrenches[source]))
         # nav_msgs wants the twist in the child frame: linear velocity in stack axes.
         _set(self.odometry.pose.pose.position, sample.position)

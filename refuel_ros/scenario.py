@@ -8,6 +8,7 @@ keys ending in ``_deg`` and are stored here in radians.
 import math
 import re
 from dataclasses import dataclass
+from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,8 @@ from .resources import config_path
 
 VERSION = 1
 DEFAULT_SCENARIO = 'oe_astro_nextsat'
+DEFAULT_EPOCH = '2000-01-01T12:00:00Z'
+R_EARTH = 6378.137e3  # m; altitude is measured above this sphere
 SHAPES = ('box', 'cylinder', 'point')
 TANK_MODELS = ('point', 'sphere', 'uniform')
 AXES = {'x': 0, 'y': 1, 'z': 2}
@@ -36,12 +39,15 @@ class Shape:
 
 @dataclass(frozen=True)
 class Body:
-    """A dry structure: mass (kg) without tank propellant, centroid position (m, stack)."""
+    """A dry structure: mass (kg) without tank propellant, centroid position (m, stack), and
+    the optical fractions of its surface (specular, diffuse; the rest is absorbed)."""
 
     name: str
     mass: float
     shape: Shape
     position: tuple
+    specular: float = 0.1
+    diffuse: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -72,12 +78,31 @@ class Transfer:
 
 @dataclass(frozen=True)
 class Orbit:
-    """Circular orbit of the stack COM: altitude (m) and angles (rad)."""
+    """Initial orbit of the stack COM: semi-major axis (m), eccentricity, angles (rad), epoch
+    (UTC datetime of t = 0), and whether J2 is included."""
 
-    altitude: float
+    semi_major_axis: float
+    eccentricity: float
     inclination: float
-    raan: float = 0.0
-    arg_latitude: float = 0.0
+    raan: float
+    arg_perigee: float
+    true_anomaly: float
+    epoch: datetime
+    j2: bool = False
+
+
+@dataclass(frozen=True)
+class Thruster:
+    """A thruster firing during the docked phase (plume impingement, PHYSICS.md §3.4)."""
+
+    name: str
+    body: str
+    position: tuple
+    direction: tuple
+    thrust: float
+    exponent: float
+    specular: float
+    schedule: tuple
 
 
 @dataclass(frozen=True)
@@ -88,6 +113,7 @@ class Attitude:
     frame: str
     euler_321: tuple
     angular_velocity: tuple
+    rate_frame: str = 'eci'
 
 
 @dataclass(frozen=True)
@@ -97,6 +123,7 @@ class Environment:
     gravity_gradient: bool = False
     drag: bool = False
     drag_cd: float = 2.2
+    drag_cd_model: str = 'constant'
     srp: bool = False
     plume: bool = False
 
@@ -119,6 +146,7 @@ class Scenario:
     orbit: object
     attitude: Attitude
     environment: Environment
+    thrusters: tuple
     source: str
     text: str
 
@@ -250,11 +278,24 @@ def _bodies(top):
         name = sec.string('name')
         if name in [b.name for b in bodies]:
             sec.fail(f'duplicate body name {name!r}', 'name')
-        body = Body(name, sec.number('mass', low=0.0, low_open=True, unit='kg'),
-                    _shape(sec.section('shape')), sec.vector('position'))
+        mass = sec.number('mass', low=0.0, low_open=True, unit='kg')
+        shape = _shape(sec.section('shape'))
+        position = sec.vector('position')
+        specular, diffuse = _optical(sec.section('optical', {}))
         sec.done()
+        body = Body(name, mass, shape, position, specular, diffuse)
         bodies.append(body)
     return tuple(bodies)
+
+
+def _optical(sec):
+    specular = sec.number('specular', 0.1, low=0.0, high=1.0)
+    diffuse = sec.number('diffuse', 0.5, low=0.0, high=1.0)
+    if specular + diffuse > 1.0:
+        sec.fail(f'specular + diffuse must be <= 1 (the rest is absorbed), got '
+                 f'{specular + diffuse:g}')
+    sec.done()
+    return specular, diffuse
 
 
 def _tanks(top, bodies):
@@ -311,12 +352,37 @@ def _orbit(top):
     sec = top.section('orbit', None)
     if sec is None:
         return None
-    orbit = Orbit(sec.number('altitude', low=100e3, high=100000e3, unit='m'),
-                  math.radians(sec.number('inclination_deg', low=0.0, high=180.0)),
+    if ('altitude' in sec.data) == ('semi_major_axis' in sec.data):
+        sec.fail('give exactly one of altitude (m, circular reference) or semi_major_axis (m)')
+    if 'altitude' in sec.data:
+        a = R_EARTH + sec.number('altitude', low=100e3, high=100000e3, unit='m')
+    else:
+        a = sec.number('semi_major_axis', low=R_EARTH + 100e3, high=R_EARTH + 100000e3,
+                       unit='m')
+    e = sec.number('eccentricity', 0.0, low=0.0, high=0.9)
+    if a * (1.0 - e) < R_EARTH + 100e3:
+        sec.fail(f'perigee altitude {(a * (1 - e) - R_EARTH) / 1e3:.1f} km is below 100 km',
+                 'eccentricity')
+    arg_perigee = math.radians(sec.number('arg_perigee_deg', 0.0, low=-360.0, high=360.0))
+    arg_latitude = math.radians(sec.number('arg_latitude_deg', 0.0, low=-360.0, high=360.0))
+    orbit = Orbit(a, e, math.radians(sec.number('inclination_deg', low=0.0, high=180.0)),
                   math.radians(sec.number('raan_deg', 0.0, low=-360.0, high=360.0)),
-                  math.radians(sec.number('arg_latitude_deg', 0.0, low=-360.0, high=360.0)))
+                  arg_perigee, arg_latitude - arg_perigee, _epoch(sec), sec.flag('j2'))
     sec.done()
     return orbit
+
+
+def _epoch(sec):
+    value = sec.raw('epoch', DEFAULT_EPOCH)
+    if isinstance(value, datetime):  # YAML parsed an unquoted timestamp
+        when = value
+    else:
+        try:
+            when = datetime.fromisoformat(str(value).replace('Z', '+00:00'))
+        except ValueError:
+            sec.fail(f'must be an ISO 8601 UTC time like 2007-04-01T00:00:00Z, got {value!r}',
+                     'epoch')
+    return when if when.tzinfo else when.replace(tzinfo=timezone.utc)
 
 
 def _attitude(top, orbit):
@@ -328,8 +394,11 @@ def _attitude(top, orbit):
     if abs(angles[1]) >= 90.0:
         sec.fail('pitch must be within (-90, 90) deg (3-2-1 singularity)', 'euler_321_deg')
     omega = sec.vector('angular_velocity', (0.0, 0.0, 0.0), unit='rad/s')
+    rate_frame = sec.string('rate_frame', 'eci', choices=('eci', 'lvlh'))
+    if rate_frame == 'lvlh' and orbit is None:
+        sec.fail('rate_frame lvlh needs an orbit block', 'rate_frame')
     sec.done()
-    return Attitude(frame, tuple(math.radians(a) for a in angles), omega)
+    return Attitude(frame, tuple(math.radians(a) for a in angles), omega, rate_frame)
 
 
 def _environment(top, orbit):
@@ -337,20 +406,54 @@ def _environment(top, orbit):
     if sec is None:
         return Environment()
     drag = sec.raw('drag', False)
-    cd = 2.2
+    cd, cd_model = 2.2, 'constant'
     if isinstance(drag, dict):
         inner = _Section(drag, sec.where('drag'), sec.source)
         cd = inner.number('cd', 2.2, low=0.0, low_open=True, high=10.0)
+        cd_model = inner.string('cd_model', 'constant', choices=('constant', 'altitude'))
         inner.done()
         drag = True
     elif not isinstance(drag, bool):
         sec.fail(f'must be true, false or {{cd: <number>}}, got {drag!r}', 'drag')
-    env = Environment(sec.flag('gravity_gradient'), drag, cd, sec.flag('srp'), sec.flag('plume'))
+    env = Environment(sec.flag('gravity_gradient'), drag, cd, cd_model, sec.flag('srp'),
+                      sec.flag('plume'))
     sec.done()
     if env.enabled() and orbit is None:
         top.fail(f'environment torques ({", ".join(env.enabled())}) need an orbit block; '
                  'add one or switch them off', 'environment')
     return env
+
+
+def _thrusters(top, bodies, environment):
+    if 'thrusters' not in top.data:
+        if environment.plume:
+            top.fail('plume: true needs a thrusters list', 'environment')
+        return ()
+    names = [b.name for b in bodies]
+    out = []
+    for sec in top.items('thrusters'):
+        body = sec.string('body')
+        if body not in names:
+            sec.fail(f'no body named {body!r} (bodies: {", ".join(names)})', 'body')
+        direction = sec.vector('direction', unit='unit vector, exhaust direction')
+        length = math.sqrt(sum(c * c for c in direction))
+        if length < 1e-9:
+            sec.fail('must not be zero', 'direction')
+        schedule = sec.raw('schedule')
+        if not isinstance(schedule, list) or not all(
+                isinstance(w, list) and len(w) == 2 and all(isinstance(c, (int, float))
+                                                            for c in w) and w[0] < w[1]
+                for w in schedule):
+            sec.fail('must be a list of [start_s, end_s] firing windows with start < end',
+                     'schedule')
+        out.append(Thruster(sec.string('name'), body, sec.vector('position'),
+                            tuple(c / length for c in direction),
+                            sec.number('thrust', low=0.0, low_open=True, unit='N'),
+                            sec.number('exponent', 5.0, low=0.0, high=50.0),
+                            sec.number('specular', 0.0, low=0.0, high=1.0),
+                            tuple((float(a), float(b)) for a, b in schedule)))
+        sec.done()
+    return tuple(out)
 
 
 def _check_inertia(scenario, source):
@@ -412,11 +515,12 @@ def scenario_from_dict(data, source='<scenario>', text=None):
     orbit = _orbit(top)
     attitude = _attitude(top, orbit)
     environment = _environment(top, orbit)
+    thrusters = _thrusters(top, bodies, environment)
     top.done()
     if text is None:
         text = yaml.safe_dump(data, sort_keys=False)
     scenario = Scenario(name, description.strip(), bodies, tanks, transfer, orbit, attitude,
-                        environment, source, text)
+                        environment, thrusters, source, text)
     _check_inertia(scenario, source)
     return scenario
 

@@ -31,3 +31,16 @@ def two_tank(m_donor=800.0, m_receiver=200.0, separation=4.0, rate=1.0, amount=N
         'attitude': {'frame': 'eci', 'euler_321_deg': list(euler_deg),
                      'angular_velocity': list(omega)},
     }, source='<test two_tank>')
+
+
+def mission(name, thrusters=None, **environment):
+    """A built-in mission scenario with its environment replaced (default: all sources off)."""
+    import yaml
+
+    from refuel_ros.scenario import load_scenario, parse_scenario
+    data = yaml.safe_load(open(load_scenario(name).source))
+    data['environment'] = {'gravity_gradient': False, 'drag': False, 'srp': False,
+                           'plume': False, **environment}
+    if thrusters is not None:
+        data['thrusters'] = thrusters
+    return parse_scenario(yaml.safe_dump(data), source=f'<{name} test variant>')

@@ -7,6 +7,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from refuel_ros.environment.model import SOURCES
 from refuel_ros.messages import output_topics
 from refuel_ros.ros.sim_node import SimNode
 from refuel_ros.ros.types import RclpyTypes
@@ -22,7 +23,8 @@ class Harness:
         self.probe = Node('probe', context=context)
         self.received = {}
         types = RclpyTypes()
-        for topic, msgtype in output_topics(('mass_flow', 'control', 'total')).items():
+        sources = ('mass_flow', 'control') + SOURCES + ('total',)
+        for topic, msgtype in output_topics(sources).items():
             self._listen(topic, types[msgtype])
         self._listen('/diagnostics', types['diagnostic_msgs/msg/DiagnosticArray'])
         overrides = [Parameter(k, value=v) for k, v in params.items()]

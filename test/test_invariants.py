@@ -7,9 +7,8 @@ from scipy.integrate import solve_ivp
 
 from refuel_ros.dynamics import Simulator
 from refuel_ros.dynamics.rotation import euler321_rates, euler321_to_matrix, quat_to_matrix
-from refuel_ros.scenario import load_scenario
 
-from helpers import two_tank
+from helpers import mission, two_tank
 
 RTOL, ATOL = 1e-11, 1e-13  # PHYSICS.md §2 integrator settings
 
@@ -123,7 +122,7 @@ def test_damping_sign_follows_inertia_change(donor, receiver, spins_up):
 def test_centaur_inertia_peaks_when_masses_cross():
     """Check 10 on the mission case: I_t rises, peaks mid-transfer, then falls (partial
     spin-up); |ω| has its minimum at the same sample."""
-    sim = Simulator(load_scenario('centaur_10'))
+    sim = Simulator(mission('centaur_10'))  # torque-free: environment off
     tr = sim.advance(1680.0, 10.0, rtol=RTOL, atol=ATOL)
     i_t = tr.inertia[:, 1, 1]
     k = int(np.argmax(i_t))

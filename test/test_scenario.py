@@ -97,7 +97,7 @@ def test_yaml_syntax_and_duplicate_keys_are_reported():
 def test_scientific_notation_without_sign_is_a_number():
     text = (scenario_dir() / 'oe_astro_nextsat.yaml').read_text()
     assert 'altitude: 490.0e3' in text
-    assert load_scenario('oe_astro_nextsat').orbit.altitude == 490e3
+    assert load_scenario('oe_astro_nextsat').orbit.semi_major_axis == 6378.137e3 + 490e3
 
 
 def test_scenario_file_by_path(tmp_path):

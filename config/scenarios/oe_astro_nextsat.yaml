@@ -15,6 +15,6 @@ transfer:
   rate: 0.01       # kg/s: 14.5 kg in about 24 min [P]
   max_rate: 0.05   # kg/s, top of the proposed sweep [P]
   amount: 14.5     # kg, 31.97 lbm [V]
-orbit: {altitude: 490.0e3, inclination_deg: 46.0}   # [U]
+orbit: {altitude: 490.0e3, inclination_deg: 46.0, epoch: "2007-04-01T00:00:00Z"}   # orbit [U]; date of the first transfer [V]
 attitude: {frame: lvlh, euler_321_deg: [0.0, 0.0, 0.0], angular_velocity: [0.0, 0.01, 0.005]}  # rates [P]
 environment: {gravity_gradient: true, drag: {cd: 2.2}, srp: true, plume: false}

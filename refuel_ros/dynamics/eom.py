@@ -7,9 +7,9 @@
 The state is the tuple (qw, qx, qy, qz, ωx, ωy, ωz, x). The functions below work on plain floats
 instead of small numpy arrays: a 3×3 solve in numpy costs more in call overhead than in
 arithmetic, and this loop runs four times per step (bench/bench_dynamics.py measures it).
-Symmetric tensors travel as 6-tuples (xx, yy, zz, xy, xz, yz).
+Symmetric tensors travel as 6-tuples (xx, yy, zz, xy, xz, yz). With an orbit the Simulator
+appends r and v and builds the full right-hand side around ``rates``.
 """
-import numpy as np
 
 
 def sym6(matrix):
@@ -126,13 +126,3 @@ def rk4_step(state, h, xdot, torque, inertia, torque_fn=None, t=0.0):
             state[5] + sixth * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5]),
             state[6] + sixth * (k1[6] + 2.0 * (k2[6] + k3[6]) + k4[6]),
             x0 + h * xdot)
-
-
-def derivative(t, y, xdot, torque, inertia, torque_fn=None):
-    """Right-hand side for scipy's solve_ivp: y = (q, ω, x) as an array of 8 floats."""
-    state = tuple(y.tolist())
-    props = inertia.at(state[7], xdot)
-    if torque_fn is not None:
-        extra = torque_fn(t, state, props[0])
-        torque = (torque[0] + extra[0], torque[1] + extra[1], torque[2] + extra[2])
-    return np.array(rates(state, *props, torque) + (xdot,))

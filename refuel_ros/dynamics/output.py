@@ -16,11 +16,14 @@ fuel              kg per tank, in the order of ``tank_names``
 flow_rate         kg/s applied from donor to receiver after t
 transferred       kg moved from donor to receiver since t = 0
 torques           {source: N·m} about the COM, stack axes; ``mass_flow`` = −İω, ``control``
-                  as applied, ``total`` the sum of all sources
+                  as applied, the enabled environment sources (gravity_gradient, drag, srp,
+                  plume), and ``total`` the sum of all of them
+forces            {source: N} in stack axes, same sources (zero for mass_flow and control)
 angular_momentum  N·m·s, H_C = R_NB I_C ω in eci
 rotational_energy J, ½ ωᵀ I_C ω
 position          m, COM in eci (zeros without an orbit)
 velocity          m/s, COM in eci (zeros without an orbit)
+in_shadow         1.0 inside Earth's shadow (cylindrical), else 0.0 (always 0 without SRP)
 """
 from dataclasses import dataclass
 
@@ -28,7 +31,8 @@ import numpy as np
 
 _ARRAYS = ('t', 'quaternion', 'omega', 'euler_321', 'mass', 'com', 'inertia', 'fuel',
            'flow_rate', 'transferred', 'angular_momentum', 'rotational_energy', 'position',
-           'velocity')
+           'velocity', 'in_shadow')
+_MAPS = ('torques', 'forces')
 
 
 @dataclass(frozen=True)
@@ -46,10 +50,12 @@ class Sample:
     flow_rate: float
     transferred: float
     torques: dict
+    forces: dict
     angular_momentum: tuple
     rotational_energy: float
     position: tuple
     velocity: tuple
+    in_shadow: float
     tank_names: tuple
     euler_frame: str
 
@@ -70,10 +76,12 @@ class Trajectory:
     flow_rate: np.ndarray
     transferred: np.ndarray
     torques: dict
+    forces: dict
     angular_momentum: np.ndarray
     rotational_energy: np.ndarray
     position: np.ndarray
     velocity: np.ndarray
+    in_shadow: np.ndarray
     tank_names: tuple
     euler_frame: str
 
@@ -86,21 +94,24 @@ class Trajectory:
         first = samples[0]
         values = {name: np.array([getattr(s, name) for s in samples], dtype=float)
                   for name in _ARRAYS}
-        values['torques'] = {k: np.array([s.torques[k] for s in samples], dtype=float)
-                             for k in first.torques}
+        for name in _MAPS:
+            values[name] = {k: np.array([getattr(s, name)[k] for s in samples], dtype=float)
+                            for k in getattr(first, name)}
         return cls(tank_names=first.tank_names, euler_frame=first.euler_frame, **values)
 
     def sample(self, i):
         """Sample i (what a node publishes for one step)."""
         values = {name: _plain(getattr(self, name)[i]) for name in _ARRAYS}
-        values['torques'] = {k: tuple(v[i].tolist()) for k, v in self.torques.items()}
+        for name in _MAPS:
+            values[name] = {k: tuple(v[i].tolist()) for k, v in getattr(self, name).items()}
         return Sample(tank_names=self.tank_names, euler_frame=self.euler_frame, **values)
 
     def rows(self, start, stop=None):
         """Samples start..stop-1 as a Trajectory."""
         sl = slice(start, stop)
         values = {name: getattr(self, name)[sl] for name in _ARRAYS}
-        values['torques'] = {k: v[sl] for k, v in self.torques.items()}
+        for name in _MAPS:
+            values[name] = {k: v[sl] for k, v in getattr(self, name).items()}
         return Trajectory(tank_names=self.tank_names, euler_frame=self.euler_frame, **values)
 
     @classmethod
@@ -108,8 +119,9 @@ class Trajectory:
         """Join trajectories sample-wise, in order."""
         first = parts[0]
         values = {name: np.concatenate([getattr(p, name) for p in parts]) for name in _ARRAYS}
-        values['torques'] = {k: np.concatenate([p.torques[k] for p in parts])
-                             for k in first.torques}
+        for name in _MAPS:
+            values[name] = {k: np.concatenate([getattr(p, name)[k] for p in parts])
+                            for k in getattr(first, name)}
         return cls(tank_names=first.tank_names, euler_frame=first.euler_frame, **values)
 
 

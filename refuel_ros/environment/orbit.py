@@ -1,9 +1,10 @@
-"""Orbit of the stack COM and the LVLH frame.
+"""Orbit of the stack COM: initial state from elements, two-body (+ optional J2) gravity, LVLH.
 
 Frames: ``eci`` (Earth-centred inertial, J2000-like axes) and ``lvlh`` of the stack's orbit:
-x along the velocity (for a circular orbit), z toward nadir (−r̂), y = z × x, which is the
-negative orbit normal (the ISS/Fehse convention). Vectors are float tuples (m, m/s): they are
-evaluated once per output sample, where numpy's call overhead would dominate.
+x completes the triad (along the velocity for a circular orbit), z toward nadir (−r̂), y the
+negative orbit normal (−ĥ), so y = z × x (the ISS/Fehse convention). Vectors are float tuples
+(m, m/s): these functions run inside the integrator, where numpy's call overhead dominates.
+The COM moves only under external forces (PHYSICS.md §1.2): internal transfer never enters.
 """
 import math
 
@@ -11,29 +12,39 @@ import numpy as np
 
 MU_EARTH = 3.986004418e14  # m³/s² (PHYSICS.md §4)
 R_EARTH = 6378.137e3  # m, equatorial radius
+J2_EARTH = 1.08262668e-3  # EGM-96 / WGS-84 value
+OMEGA_EARTH = 7.292115e-5  # rad/s (PHYSICS.md §4)
 
 
-class CircularOrbit:
-    """Two-body circular orbit of the stack COM, in closed form."""
+def elements_to_state(a, e, inclination, raan, arg_perigee, true_anomaly, mu=MU_EARTH):
+    """(r, v) in eci (m, m/s) from classical elements (m and rad)."""
+    p = a * (1.0 - e * e)
+    radius = p / (1.0 + e * math.cos(true_anomaly))
+    r_pf = (radius * math.cos(true_anomaly), radius * math.sin(true_anomaly), 0.0)
+    k = math.sqrt(mu / p)
+    v_pf = (-k * math.sin(true_anomaly), k * (e + math.cos(true_anomaly)), 0.0)
+    co, so = math.cos(raan), math.sin(raan)
+    cw, sw = math.cos(arg_perigee), math.sin(arg_perigee)
+    ci, si = math.cos(inclination), math.sin(inclination)
+    rot = ((co * cw - so * sw * ci, -co * sw - so * cw * ci, so * si),
+           (so * cw + co * sw * ci, -so * sw + co * cw * ci, -co * si),
+           (sw * si, cw * si, ci))
+    return (tuple(row[0] * r_pf[0] + row[1] * r_pf[1] for row in rot),
+            tuple(row[0] * v_pf[0] + row[1] * v_pf[1] for row in rot))
 
-    def __init__(self, orbit, mu=MU_EARTH):
-        self.radius = R_EARTH + orbit.altitude
-        self.mean_motion = math.sqrt(mu / self.radius ** 3)  # rad/s
-        ci, si = math.cos(orbit.inclination), math.sin(orbit.inclination)
-        co, so = math.cos(orbit.raan), math.sin(orbit.raan)
-        # In-plane basis: p toward the ascending node, w 90 deg ahead along the motion.
-        self._p = (co, so, 0.0)
-        self._w = (-so * ci, co * ci, si)
-        self._u0 = orbit.arg_latitude
 
-    def state(self, t):
-        """(r, v) at t seconds: position (m) and velocity (m/s) in eci, as 3-tuples."""
-        u = self._u0 + self.mean_motion * t
-        cu, su = math.cos(u), math.sin(u)
-        vr = self.radius * self.mean_motion
-        r = tuple(self.radius * (cu * p + su * w) for p, w in zip(self._p, self._w))
-        v = tuple(vr * (-su * p + cu * w) for p, w in zip(self._p, self._w))
-        return r, v
+def gravity(r, mu=MU_EARTH, j2=False):
+    """Gravitational acceleration (m/s², eci) at r: point mass, plus the J2 term if asked."""
+    x, y, z = r
+    r2 = x * x + y * y + z * z
+    rn = math.sqrt(r2)
+    k = -mu / (r2 * rn)
+    a = (k * x, k * y, k * z)
+    if not j2:
+        return a
+    f = 1.5 * J2_EARTH * mu * R_EARTH ** 2 / (r2 * r2 * rn)
+    zz = 5.0 * z * z / r2
+    return (a[0] + f * x * (zz - 1.0), a[1] + f * y * (zz - 1.0), a[2] + f * z * (zz - 3.0))
 
 
 def lvlh_rows(r, v):
@@ -50,3 +61,8 @@ def lvlh_rows(r, v):
 def lvlh_to_eci(r, v):
     """R_{eci<-lvlh} (3, 3) for position r and velocity v (eci)."""
     return np.array(lvlh_rows(r, v))
+
+
+def mean_motion(a, mu=MU_EARTH):
+    """Mean motion n (rad/s) of an orbit of semi-major axis a (m)."""
+    return math.sqrt(mu / a ** 3)

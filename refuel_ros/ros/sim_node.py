@@ -120,10 +120,6 @@ class SimNode(Node):
             f'{p["rate_hz"]:g} Hz, real_time_factor {self.rtf:g}'
             + (', lockstep' if self.lockstep else '')
             + (f', recording to {p["record"]}' if self.recording else ''))
-        missing = self.scenario.environment.enabled()
-        if missing:
-            self.get_logger().warning(f'environment torques not modelled in this version: '
-                                      f'{", ".join(missing)}; running torque-free')
 
     # ----------------------------------------------------------------------------- interfaces
 

@@ -1,0 +1,33 @@
+"""Atmospheric drag on the facet model (PHYSICS.md §3.2; NASA 42 AeroFrcTrq)."""
+from .vec import ZERO, cross, norm, sub
+
+
+def drag_force_torque(density, v_rel, facets, com, cd):
+    """(force N, torque N·m about com) in stack axes.
+
+    density kg/m³; v_rel: velocity of the stack relative to the co-rotating atmosphere (m/s,
+    stack axes); facets: Facet sequence; com: m, stack coordinates; cd: drag coefficient.
+    Each facet facing the flow (n̂·v̂ > 0) takes F_i = −½ ρ C_D A_i (n̂·v̂) |v| v at its centroid;
+    the torque is Σ (c_i − com) × F_i. (Loops are written out: this runs at every stage.)
+    """
+    speed = norm(v_rel)
+    if speed == 0.0 or density == 0.0:
+        return ZERO, ZERO
+    vx, vy, vz = v_rel
+    ux, uy, uz = vx / speed, vy / speed, vz / speed
+    q = -0.5 * density * cd * speed
+    area = mx = my = mz = 0.0  # projected area, and Σ A_i cos_i c_i
+    for f in facets:
+        nx, ny, nz = f.normal
+        cos = nx * ux + ny * uy + nz * uz
+        if cos > 0.0:
+            a = f.area * cos
+            cx, cy, cz = f.centroid
+            area += a
+            mx, my, mz = mx + a * cx, my + a * cy, mz + a * cz
+    force = (q * area * vx, q * area * vy, q * area * vz)
+    if area == 0.0:
+        return force, ZERO
+    # All facet forces are parallel to v: torque = (p_cp − com) × F, p_cp the area-weighted
+    # centre of pressure (PHYSICS.md §3.2).
+    return force, cross(sub((mx / area, my / area, mz / area), com), force)

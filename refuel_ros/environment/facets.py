@@ -1,0 +1,84 @@
+"""Flat-plate surface model of the dry bodies, for drag, SRP and plume impingement.
+
+A facet is a flat plate fixed in the ``stack`` frame: area (m²), outward unit normal, centroid
+(m, stack coordinates), the index of its body and optical fractions (specular, diffuse; the rest
+is absorbed). Boxes give 6 faces; cylinders ``CYLINDER_SIDES`` side plates plus two end caps;
+point bodies none. Faces pressed together at the docking interface (opposite normals, same
+centroid) lose the overlapping area: min(A1, A2) from each, which is exact for the coaxial
+stacks of the mission cases. Other self-shadowing is not modelled (PHYSICS.md §3.2).
+"""
+import math
+from dataclasses import dataclass
+
+CYLINDER_SIDES = 12
+
+
+@dataclass(frozen=True)
+class Facet:
+    area: float
+    normal: tuple
+    centroid: tuple
+    body: int
+    specular: float
+    diffuse: float
+
+
+def _box_faces(size, center):
+    out = []
+    for axis in range(3):
+        others = [size[i] for i in range(3) if i != axis]
+        for sign in (1.0, -1.0):
+            normal = tuple(sign if i == axis else 0.0 for i in range(3))
+            centroid = tuple(center[i] + (0.5 * sign * size[i] if i == axis else 0.0)
+                             for i in range(3))
+            out.append((others[0] * others[1], normal, centroid))
+    return out
+
+
+def _cylinder_faces(radius, length, axis, center):
+    u, w = [i for i in range(3) if i != axis]
+    out = []
+    for sign in (1.0, -1.0):
+        normal = tuple(sign if i == axis else 0.0 for i in range(3))
+        centroid = tuple(center[i] + (0.5 * sign * length if i == axis else 0.0)
+                         for i in range(3))
+        out.append((math.pi * radius ** 2, normal, centroid))
+    # Prism of CYLINDER_SIDES plates with the cylinder's lateral area.
+    width = 2.0 * math.pi * radius / CYLINDER_SIDES
+    for k in range(CYLINDER_SIDES):
+        angle = 2.0 * math.pi * (k + 0.5) / CYLINDER_SIDES
+        normal = [0.0, 0.0, 0.0]
+        normal[u], normal[w] = math.cos(angle), math.sin(angle)
+        centroid = list(center)
+        centroid[u] += radius * math.cos(angle)
+        centroid[w] += radius * math.sin(angle)
+        out.append((width * length, tuple(normal), tuple(centroid)))
+    return out
+
+
+def body_facets(bodies):
+    """Facets of every body (tuple of Facet), with docking-interface contact removed."""
+    plates = []
+    for index, body in enumerate(bodies):
+        shape = body.shape
+        if shape.kind == 'box':
+            faces = _box_faces(shape.size, body.position)
+        elif shape.kind == 'cylinder':
+            faces = _cylinder_faces(shape.radius, shape.length, shape.axis, body.position)
+        else:
+            faces = []
+        plates += [[area, normal, centroid, index, body.specular, body.diffuse]
+                   for area, normal, centroid in faces]
+    _remove_contact(plates)
+    return tuple(Facet(*p) for p in plates if p[0] > 1e-12)
+
+
+def _remove_contact(plates):
+    for i, a in enumerate(plates):
+        for b in plates[i + 1:]:
+            touching = a[3] != b[3] and all(abs(p - q) < 1e-9 for p, q in zip(a[2], b[2]))
+            opposite = sum(p * q for p, q in zip(a[1], b[1])) < -1.0 + 1e-9
+            if touching and opposite:
+                overlap = min(a[0], b[0])
+                a[0] -= overlap
+                b[0] -= overlap

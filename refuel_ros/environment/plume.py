@@ -1,0 +1,74 @@
+"""Thruster firing while docked: own thrust plus plume impingement (PHYSICS.md §3.4).
+
+Free-molecular cosine-power plume: momentum-flux density at distance r and off-axis angle φ,
+Π = F_T (n + 1) cosⁿ φ / (2π r²) for φ ≤ 90 deg, whose integral over a hemisphere is F_T.
+"""
+import math
+from dataclasses import dataclass
+
+from .vec import ZERO, add, cross, dot, norm, scale, sub
+
+
+@dataclass(frozen=True)
+class Thruster:
+    """A thruster on body index ``body``: nozzle position (m, stack), exhaust direction (unit,
+    stack axes), thrust (N), cosine exponent, specular fraction of impinging flow, and firing
+    windows ((t_start, t_end), ...) in sim seconds."""
+
+    name: str
+    body: int
+    position: tuple
+    direction: tuple
+    thrust: float
+    exponent: float
+    specular: float
+    schedule: tuple
+
+    def firing(self, t):
+        return any(start <= t < end for start, end in self.schedule)
+
+
+def momentum_flux(thrust, exponent, distance, cos_off_axis):
+    """Π (N/m²) of the cosine-power plume; 0 behind the nozzle plane."""
+    if cos_off_axis <= 0.0:
+        return 0.0
+    return thrust * (exponent + 1.0) * cos_off_axis ** exponent / (2.0 * math.pi * distance ** 2)
+
+
+def impingement_force(thruster, facet):
+    """Force (N, stack axes) of the plume on one facet, at the facet centroid.
+
+    F = Π A cos α [(1 − ε) û + 2 ε cos α (−n̂)], û the radial flow direction from the nozzle,
+    cos α = −û·n̂ > 0 (facet facing the nozzle), ε the specular fraction.
+    """
+    d = sub(facet.centroid, thruster.position)
+    distance = norm(d)
+    if distance == 0.0:
+        return ZERO
+    u = scale(1.0 / distance, d)
+    cos_alpha = -dot(u, facet.normal)
+    flux = momentum_flux(thruster.thrust, thruster.exponent, distance, dot(u, thruster.direction))
+    if cos_alpha <= 0.0 or flux == 0.0:
+        return ZERO
+    eps = thruster.specular
+    k = flux * facet.area * cos_alpha
+    return add(scale(k * (1.0 - eps), u), scale(-2.0 * k * eps * cos_alpha, facet.normal))
+
+
+def plume_force_torque(t, thrusters, facets, com):
+    """(force N, torque N·m about com), stack axes, of every thruster firing at time t: its own
+    reaction −F_T d̂ at the nozzle plus the impingement on the other bodies' facets."""
+    force, torque = ZERO, ZERO
+    for th in thrusters:
+        if not th.firing(t):
+            continue
+        reaction = scale(-th.thrust, th.direction)
+        force = add(force, reaction)
+        torque = add(torque, cross(sub(th.position, com), reaction))
+        for f in facets:
+            if f.body == th.body:
+                continue
+            fi = impingement_force(th, f)
+            force = add(force, fi)
+            torque = add(torque, cross(sub(f.centroid, com), fi))
+    return force, torque

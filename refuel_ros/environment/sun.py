@@ -1,0 +1,42 @@
+"""Sun direction and Earth shadow (PHYSICS.md §3.5).
+
+Low-precision Sun: Vallado Algorithm 29, 1950–2050 to about 0.01 deg, in the mean-equator
+inertial frame, which refuel_ros takes as ``eci``. Shadow: cylindrical, no penumbra.
+"""
+import math
+from datetime import datetime, timezone
+
+AU = 149_597_870_700.0  # m
+R_EARTH = 6378.137e3  # m
+SOLAR_PRESSURE_1AU = 4.56e-6  # N/m² (PHYSICS.md §3.3, Vallado-based value)
+
+
+def julian_date(when):
+    """Julian date of a timezone-aware datetime (UTC; UT1 − UTC < 1 s is ignored)."""
+    j2000 = datetime(2000, 1, 1, 12, tzinfo=timezone.utc)
+    return 2451545.0 + (when - j2000).total_seconds() / 86400.0
+
+
+def sun_position(jd):
+    """(unit vector from Earth to Sun in eci, distance in AU) at Julian date jd."""
+    t = (jd - 2451545.0) / 36525.0
+    mean_longitude = 280.4606184 + 36000.77005361 * t
+    anomaly = math.radians(357.5277233 + 35999.05034 * t)
+    ecliptic = math.radians(mean_longitude + 1.914666471 * math.sin(anomaly)
+                            + 0.019994643 * math.sin(2.0 * anomaly))
+    obliquity = math.radians(23.439291 - 0.0130042 * t)
+    distance = 1.000140612 - 0.016708617 * math.cos(anomaly) \
+        - 0.000139589 * math.cos(2.0 * anomaly)
+    direction = (math.cos(ecliptic), math.cos(obliquity) * math.sin(ecliptic),
+                 math.sin(obliquity) * math.sin(ecliptic))
+    return direction, distance
+
+
+def in_shadow(r, sun_unit):
+    """True if position r (m, eci) is inside Earth's cylindrical shadow."""
+    along = r[0] * sun_unit[0] + r[1] * sun_unit[1] + r[2] * sun_unit[2]
+    if along >= 0.0:
+        return False
+    perp2 = (r[0] - along * sun_unit[0]) ** 2 + (r[1] - along * sun_unit[1]) ** 2 \
+        + (r[2] - along * sun_unit[2]) ** 2
+    return perp2 < R_EARTH ** 2
