@@ -46,7 +46,7 @@ class TimedSimNode(SimNode):
         if self.rtf > 0.0:
             self.lateness.append(time.monotonic() - self._next_due())
         super()._advance()
-        self.published_at[self.awaiting] = time.monotonic()
+        self.published_at[self.commands.awaiting] = time.monotonic()
 
     def _on_control_torque(self, msg):
         ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
@@ -56,11 +56,26 @@ class TimedSimNode(SimNode):
         super()._on_control_torque(msg)
 
 
-def bare_simulator_rate(steps=20000):
+def torque_free_scenario():
+    """Path of the default scenario with every disturbance source off."""
+    import tempfile
+
+    import yaml
+
+    from refuel_ros.scenario import load_scenario
+    data = yaml.safe_load(open(load_scenario('oe_astro_nextsat').source))
+    data['environment'] = {}
+    path = os.path.join(tempfile.mkdtemp(), 'torque_free.yaml')
+    with open(path, 'w') as f:
+        yaml.safe_dump(data, f)
+    return path
+
+
+def bare_simulator_rate(scenario='oe_astro_nextsat', steps=20000):
     """Steps/s of the same work without ROS: integrate and compute every output."""
     from refuel_ros.dynamics import Simulator
     from refuel_ros.scenario import load_scenario
-    sim = Simulator(load_scenario('oe_astro_nextsat'))
+    sim = Simulator(load_scenario(scenario))
     start = time.monotonic()
     for _ in range(steps):
         sim.step(0.01)
@@ -164,6 +179,11 @@ def main():
         _, wall = run_node(20000, real_time_factor=0.0, **quiet)
         print(f'| flat out, all topics, no subscriber | {20000 / wall:.0f} steps/s '
               f'({20000 / wall / bare:.2f}x the baseline) |')
+        free = torque_free_scenario()
+        free_bare = bare_simulator_rate(free)
+        _, wall = run_node(20000, real_time_factor=0.0, scenario=free, **quiet)
+        print(f'| same, environment off (torque-free oe_astro_nextsat) | {20000 / wall:.0f} '
+              f'steps/s ({20000 / wall / free_bare:.2f}x its baseline of {free_bare:.0f}) |')
 
         sub = child('subscriber')
         wait_for_peer('refuel/attitude')

@@ -244,3 +244,29 @@ def test_mission_runs_a_full_orbit_with_every_source(name, recwarn):
     assert len(recwarn) == 0
     altitude = np.linalg.norm(tr.position, axis=1) - R_EARTH
     assert np.ptp(altitude) < 5e3  # still the near-circular orbit it started in
+
+
+# ----------------------------------------------------------------------------- orbit
+
+def test_elements_give_the_right_energy_momentum_and_plane():
+    from refuel_ros.environment.orbit import elements_to_state
+    a, e, inc = 7.0e6, 0.1, math.radians(51.6)
+    r, v = elements_to_state(a, e, inc, 0.3, 0.7, 1.1)
+    r, v = np.array(r), np.array(v)
+    energy = 0.5 * v @ v - MU_EARTH / np.linalg.norm(r)
+    h = np.cross(r, v)
+    assert energy == pytest.approx(-MU_EARTH / (2 * a), rel=1e-13)
+    assert np.linalg.norm(h) == pytest.approx(math.sqrt(MU_EARTH * a * (1 - e * e)), rel=1e-13)
+    assert math.acos(h[2] / np.linalg.norm(h)) == pytest.approx(inc, rel=1e-13)
+
+
+def test_j2_acceleration_is_the_gradient_of_the_j2_potential():
+    from refuel_ros.environment.orbit import J2_EARTH, gravity
+
+    def potential(p):
+        rn = np.linalg.norm(p)
+        return MU_EARTH / rn * (1 - J2_EARTH / 2 * (R_EARTH / rn) ** 2 * (3 * p[2] ** 2 / rn ** 2
+                                                                          - 1))
+    p = np.array([4.0e6, -3.5e6, 4.2e6])
+    grad = [(potential(p + d) - potential(p - d)) / 2.0 for d in np.eye(3)]
+    np.testing.assert_allclose(gravity(tuple(p), j2=True), grad, rtol=1e-7)

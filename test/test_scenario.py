@@ -1,5 +1,6 @@
 """Scenario loading and validation: every built-in loads; bad files fail with a clear key."""
 import copy
+import math
 
 import pytest
 import yaml
@@ -67,6 +68,43 @@ def test_bad_scenarios_name_file_key_and_problem(edit, expected):
     data = copy.deepcopy(_base())
     edit(data)
     assert __import__('re').search(expected, _error(data)), _error(data)
+
+
+@pytest.mark.parametrize('edit, expected', [
+    (lambda d: d['orbit'].update(semi_major_axis=7e6), r'orbit: give exactly one of altitude'),
+    (lambda d: d['orbit'].update(eccentricity=0.5), r'orbit.eccentricity: perigee altitude'),
+    (lambda d: d['orbit'].update(epoch='yesterday'), r'orbit.epoch: must be an ISO 8601'),
+    (lambda d: d['bodies'][0].update(optical={'specular': 0.7, 'diffuse': 0.6}),
+     r'bodies\[0\].optical: specular \+ diffuse must be <= 1'),
+    (lambda d: d['environment'].update(plume=True), r'environment: plume: true needs a thrusters'),
+    (lambda d: d.update(thrusters=[{'name': 't', 'body': 'astro', 'position': [0, 0, 0],
+                                    'direction': [0, 0, 0], 'thrust': 1.0,
+                                    'schedule': [[0, 1]]}]), r'thrusters\[0\].direction'),
+    (lambda d: d.update(thrusters=[{'name': 't', 'body': 'astro', 'position': [0, 0, 0],
+                                    'direction': [1, 0, 0], 'thrust': 1.0,
+                                    'schedule': [[5, 1]]}]), r'thrusters\[0\].schedule'),
+    (lambda d: d['environment'].update(drag={'cd': 2.2, 'cd_model': 'fancy'}),
+     r'environment.drag.cd_model: must be one of constant, altitude'),
+])
+def test_bad_orbit_environment_and_thruster_keys(edit, expected):
+    data = copy.deepcopy(_base())
+    edit(data)
+    assert __import__('re').search(expected, _error(data)), _error(data)
+
+
+def test_orbit_epoch_elements_and_thrusters_are_read():
+    data = _base()
+    data['orbit'] = {'semi_major_axis': 7.0e6, 'eccentricity': 0.01, 'inclination_deg': 51.6,
+                     'raan_deg': 10.0, 'arg_perigee_deg': 30.0, 'arg_latitude_deg': 45.0,
+                     'epoch': '2007-04-01T06:30:00Z', 'j2': True}
+    data['thrusters'] = [{'name': 'rcs', 'body': 'nextsat', 'position': [1.0, 0.0, 0.0],
+                          'direction': [0.0, 2.0, 0.0], 'thrust': 4.0,
+                          'schedule': [[10, 20], [30, 31.5]]}]
+    sc = parse_scenario(yaml.safe_dump(data), 'ok.yaml')
+    assert sc.orbit.true_anomaly == pytest.approx(math.radians(15.0))
+    assert sc.orbit.epoch.hour == 6 and sc.orbit.epoch.tzinfo is not None and sc.orbit.j2
+    assert sc.thrusters[0].direction == (0.0, 1.0, 0.0)
+    assert sc.thrusters[0].schedule == ((10.0, 20.0), (30.0, 31.5))
 
 
 def test_environment_without_orbit_is_refused():

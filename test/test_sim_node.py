@@ -83,7 +83,7 @@ def test_constant_control_torque_changes_rate_as_inverse_inertia_predicts(harnes
     pub = h.publisher(Vector3Stamped, 'refuel/control_torque')
     h.node.paused = True
     pub.publish(_vector('stack', 0.0, 0.5, 0.0))
-    h.spin_until(lambda: h.node.controller_state == 'fresh', step=False)
+    h.spin_until(lambda: h.node.commands.controller == 'fresh', step=False)
     h.node.paused = False
     start_t, start_w = h.node.sim.t, h.node.sim.omega
     h.spin_until(lambda: h.node.sim.t >= start_t + 2.0 - 1e-9)
@@ -117,10 +117,10 @@ def test_stale_control_torque_drops_to_zero(harness):
     h = harness(real_time_factor=0.0, control_timeout_s=0.5)
     pub = h.publisher(Vector3Stamped, 'refuel/control_torque')
     pub.publish(_vector('stack', 1.0, 0.0, 0.0))
-    h.spin_until(lambda: h.node.controller_state == 'fresh')
-    received_at = h.node.torque_received_at
+    h.spin_until(lambda: h.node.commands.controller == 'fresh')
+    received_at = h.node.commands.received_at
     assert h.node.sim.control_torque == (1.0, 0.0, 0.0)
-    h.spin_until(lambda: h.node.controller_state == 'stale')
+    h.spin_until(lambda: h.node.commands.controller == 'stale')
     assert h.node.sim.control_torque == (0.0, 0.0, 0.0)
     assert 0.5 < h.node.sim.t - received_at <= 0.5 + 0.011
 
@@ -138,8 +138,8 @@ def test_bad_input_is_counted_and_state_stays_finite(harness, send, counter):
     torque = h.publisher(Vector3Stamped, 'refuel/control_torque')
     flow = h.publisher(Float64, 'refuel/flow_rate_cmd')
     send(torque, flow)
-    h.spin_until(lambda: h.node.gate.rejected[counter.replace('rejected_', '')] +
-                 h.node.gate.adjusted[counter] > 0)
+    h.spin_until(lambda: h.node.commands.rejected[counter.replace('rejected_', '')] +
+                 h.node.commands.adjusted[counter] > 0)
     h.spin_until(lambda: h.diagnostics().get(counter, '0') == '1', timeout=5.0)
     start = h.node.sim.t
     h.spin_until(lambda: h.node.sim.t > start + 1.0)
@@ -230,7 +230,7 @@ def test_parameter_overrides_from_cli_and_params_file(ros_context, tmp_path):
     try:
         assert h.node.dt == pytest.approx(0.05)
         assert h.node.scenario.name == 'trmm_55'
-        assert h.node.gate.max_torque == 3.0
+        assert h.node.commands.max_torque == 3.0
         result = h.node.set_parameters([rclpy.parameter.Parameter('rate_hz', value=5.0)])
         assert not result[0].successful  # read-only
         result = h.node.set_parameters([rclpy.parameter.Parameter('real_time_factor',

@@ -25,12 +25,12 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParam
 from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
 
+from ..commands import Commands, REJECTIONS
 from ..dynamics import Simulator
 from ..errors import RefuelError
 from ..messages import (
     CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, MessageBuilder, output_topics, stamp_ns)
 from ..scenario import DEFAULT_SCENARIO, load_scenario
-from .inputs import InputGate
 from .recording import NodeRecording
 from .types import RclpyTypes
 
@@ -95,9 +95,9 @@ class SimNode(Node):
         self.lockstep = p['lockstep']
         self.lockstep_timeout = p['lockstep_timeout_s']
         self.publish_clock = p['publish_clock']
-        self.control_timeout = p['control_timeout_s']
         self.duration = p['duration_s']
-        self.gate = InputGate(p['max_control_torque'])
+        self.commands = Commands(self.sim, p['max_control_torque'], p['control_timeout_s'],
+                                 self.lockstep)
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
 
         first = self.sim.sample()
@@ -109,8 +109,10 @@ class SimNode(Node):
         self._create_interfaces(p)
         self.recording = None
         if p['record']:
-            self.recording = NodeRecording(p['record'], self.scenario, rate_hz=p['rate_hz'],
-                                           lockstep=self.lockstep)
+            self.recording = NodeRecording(
+                p['record'], self.scenario, rate_hz=p['rate_hz'], lockstep=self.lockstep,
+                max_control_torque=p['max_control_torque'],
+                control_timeout_s=p['control_timeout_s'])
             self._register_recording()
 
         self._reset_run_state()
@@ -165,51 +167,26 @@ class SimNode(Node):
             elif param.name == 'publish_clock':
                 self.publish_clock = param.value
             elif param.name == 'control_timeout_s':
-                self.control_timeout = param.value
+                self.commands.control_timeout = param.value
             elif param.name == 'max_control_torque':
-                self.gate.max_torque = param.value
+                self.commands.max_torque = param.value
         return SetParametersResult(successful=True)
 
     # ----------------------------------------------------------------------------- callbacks
 
     def _on_control_torque(self, msg):
-        values = (msg.vector.x, msg.vector.y, msg.vector.z)
-        torque, why = self.gate.torque(msg.header.frame_id, values)
         self._record_input(CONTROL_TORQUE, msg)
-        if torque is None:
-            self.get_logger().warning(f'control torque rejected: {why}',
-                                      throttle_duration_sec=2.0)
-            return
-        if self.lockstep:
-            stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-            if stamp != self.awaiting:
-                self.gate.rejected['lockstep_stamp_mismatch'] += 1
-                self.get_logger().warning('lockstep: torque stamped for another step ignored',
-                                          throttle_duration_sec=2.0)
-                return
-            self.awaiting = None
-            self.controller_answered = True
-        self.sim.set_control_torque(torque)
-        self.torque_received_at = self.sim.t
-        self.controller_state = 'fresh'
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        self._warn(self.commands.torque(msg.header.frame_id,
+                                        (msg.vector.x, msg.vector.y, msg.vector.z), stamp))
 
     def _on_flow_rate(self, msg):
         self._record_input(FLOW_RATE_CMD, msg)
-        rate, why = self.gate.flow(msg.data, self.sim.limits)
-        if rate is None:
-            self.get_logger().warning(f'flow-rate command rejected: {why}',
-                                      throttle_duration_sec=2.0)
-            return
-        if rate != msg.data:
-            self.get_logger().warning(
-                f'flow-rate command {msg.data:g} kg/s clamped to {rate:g} kg/s (scenario '
-                f'limits [{self.sim.limits.min_rate:g}, {self.sim.limits.max_rate:g}])',
-                throttle_duration_sec=2.0)
-        self.sim.set_flow_rate(rate)
-        reason = self.sim.flow_stop_reason
-        if reason and rate != 0.0:
-            self.get_logger().warning(f'flow command {rate:g} kg/s cannot run: {reason}',
-                                      throttle_duration_sec=2.0)
+        self._warn(self.commands.flow(msg.data))
+
+    def _warn(self, text):
+        if text:
+            self.get_logger().warning(text, throttle_duration_sec=2.0)
 
     def _on_reset(self, request, response):
         self.sim.reset()
@@ -246,13 +223,10 @@ class SimNode(Node):
         self.late_steps = 0
         self.paused = False
         self.done = False
-        self.awaiting = stamp_ns(self.sim.t) if self.lockstep else None
+        self.commands.reset(keep_controller)
+        self.commands.awaiting = stamp_ns(self.sim.t) if self.lockstep else None
         self.await_started = time.monotonic()
         self.last_republish = time.monotonic()
-        if not keep_controller:
-            self.controller_answered = False
-            self.controller_state = 'none'
-        self.torque_received_at = None
         self.lockstep_timeouts = 0
         self._timeout_warned = False
         self._rtf_window = (time.monotonic(), self.sim.t)
@@ -272,7 +246,7 @@ class SimNode(Node):
         if self.done or self.paused:
             return 0.1
         now = time.monotonic()
-        if self.awaiting is not None:
+        if self.commands.awaiting is not None:
             wait = self._lockstep_wait(now)
             if wait is not None:
                 return wait
@@ -290,7 +264,7 @@ class SimNode(Node):
 
     def _lockstep_wait(self, now):
         """None when the step may go ahead, else seconds to wait (republishing if needed)."""
-        if not self.controller_answered:
+        if not self.commands.answered:
             if now - self.last_republish >= LOCKSTEP_REPUBLISH_S:
                 self.last_republish = now
                 self._publish(self.sim.sample())
@@ -305,12 +279,12 @@ class SimNode(Node):
                 f'lockstep: no control torque for t = {self.sim.t:.6f} s within '
                 f'{self.lockstep_timeout:g} s; holding the last command and going on '
                 '(warned once; counted on /diagnostics)')
-        self.awaiting = None
+        self.commands.awaiting = None
         return None
 
     def _advance(self):
         """One integration step, then publish its outputs."""
-        self._expire_stale_torque()
+        self._warn(self.commands.before_step())
         self.sim.step(self.dt)
         self.steps += 1
         if self.sim.events and self.sim.events[-1][0] > self.sim.t - self.dt:
@@ -318,22 +292,11 @@ class SimNode(Node):
             self.get_logger().info(f'flow stopped at t = {t_event:.3f} s: {reason}')
         self._publish(self.sim.sample())
         if self.lockstep:
-            self.awaiting = stamp_ns(self.sim.t)
+            self.commands.awaiting = stamp_ns(self.sim.t)
             self.await_started = time.monotonic()
         if self.duration > 0.0 and self.sim.t >= self.duration - 1e-9:
             self.done = True
             self.get_logger().info(f'duration {self.duration:g} s reached')
-
-    def _expire_stale_torque(self):
-        if self.lockstep or self.control_timeout <= 0.0 or self.torque_received_at is None:
-            return
-        if self.sim.t - self.torque_received_at > self.control_timeout:
-            self.sim.set_control_torque((0.0, 0.0, 0.0))
-            self.torque_received_at = None
-            self.controller_state = 'stale'
-            self.get_logger().warning(
-                f'control torque older than {self.control_timeout:g} s (sim time): '
-                'dropped to zero')
 
     def _publish(self, sample):
         """Publish one step's outputs; record them all first, so that a signal landing
@@ -360,9 +323,9 @@ class SimNode(Node):
         self._measure_rtf()
         stop = self.sim.flow_stop_reason
         warn = [w for w, on in (
-            ('controller stale', self.controller_state == 'stale'),
+            ('controller stale', self.commands.controller == 'stale'),
             ('lockstep timeouts', self.lockstep_timeouts > 0),
-            ('rejected inputs', sum(self.gate.rejected.values()) > 0),
+            ('rejected inputs', sum(self.commands.rejected.values()) > 0),
             (f'flow stopped: {stop}', stop is not None),
             ('late steps', self.late_steps > 0)) if on]
         status = DiagnosticStatus(
@@ -375,15 +338,14 @@ class SimNode(Node):
             'real_time_factor_target': self.rtf, 'real_time_factor_achieved':
                 f'{self.achieved_rtf:.3f}', 'late_steps': self.late_steps,
             'paused': self.paused, 'lockstep': self.lockstep,
-            'lockstep_timeouts': self.lockstep_timeouts, 'controller': self.controller_state,
+            'lockstep_timeouts': self.lockstep_timeouts, 'controller': self.commands.controller,
             'flow_command_kg_s': self.sim.flow_command, 'flow_rate_kg_s': self.sim.flow_rate,
             'flow_stop_reason': stop or '', 'transferred_kg': f'{self.sim.transferred:.6f}',
         }
         values.update({f'fuel_{n}_kg': f'{f:.6f}' for n, f in zip(self.sim.tank_names, fuel)})
-        for reason in ('wrong_frame', 'non_finite_torque', 'non_finite_flow',
-                       'lockstep_stamp_mismatch'):
-            values[f'rejected_{reason}'] = self.gate.rejected[reason]
-        values.update(self.gate.adjusted)
+        for reason in REJECTIONS:
+            values[f'rejected_{reason}'] = self.commands.rejected[reason]
+        values.update(self.commands.adjusted)
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
         ns = stamp_ns(self.sim.t)
@@ -397,8 +359,8 @@ class SimNode(Node):
             f'{self.sim.transferred:9.3f} kg  flow {self.sim.flow_rate:.4g} kg/s  '
             f'|w| {math.sqrt(float(omega @ omega)):.6f} rad/s'
             + ('  [paused]' if self.paused else '')
-            + ('  [waiting for controller]' if self.awaiting is not None
-               and not self.controller_answered else ''))
+            + ('  [waiting for controller]' if self.commands.awaiting is not None
+               and not self.commands.answered else ''))
 
     # ----------------------------------------------------------------------------- lifetime
 
