@@ -115,10 +115,61 @@ def cmd_simulate(args):
         progress = Progress('writing log')
         integrator = f'RK4 dt={args.step}' if args.step else f'DOP853 rtol={args.rtol}'
         count = write_trajectory(args.out, tr, scenario, progress=progress,
-                                 generator='refuel simulate', integrator=integrator)
+                                 generator='refuel simulate', integrator=integrator,
+                                 duration=duration, rate=args.rate, step=args.step,
+                                 rtol=args.rtol)
         progress.close()
         print(f'log           {args.out} ({count} messages, {len(tr)} samples)')
     return 0
+
+
+def cmd_resim(args):
+    from .resim import resimulate
+    deviations, what = resimulate(args.log)
+    print(f'resimulated {args.log}: {what}')
+    print(f'{"topic":32s} {"messages":>9s} {"max |deviation|":>16s} {"unmatched":>9s}')
+    for d in deviations:
+        print(f'{d.topic:32s} {d.compared:9d} {d.max_abs:16.3e} {d.unmatched:9d}')
+    worst = max((d.max_abs for d in deviations), default=0.0)
+    print(f'largest deviation {worst:.3e} over {sum(d.compared for d in deviations)} messages')
+    return 0
+
+
+def cmd_plot(args):
+    from .analysis.arrays import load_log
+    from .analysis.plots import render, run_figures
+    out = args.out or str(_log_dir(args.log) / 'plots')
+    for path in render(run_figures(load_log(args.log)), out):
+        print(path)
+    return 0
+
+
+def cmd_compare(args):
+    from .analysis.arrays import load_log
+    from .analysis.plots import compare_figures, render
+    out = args.out or 'compare'
+    figures = compare_figures(load_log(args.log_a), load_log(args.log_b),
+                              _log_dir(args.log_a).name, _log_dir(args.log_b).name)
+    if not figures:
+        raise RefuelError('the logs have no refuel/euler_321 or refuel/angular_velocity '
+                          'to compare')
+    for path in render(figures, out):
+        print(path)
+    return 0
+
+
+def cmd_export(args):
+    from .analysis.arrays import load_log
+    from .analysis.export import export_csv
+    for path in export_csv(load_log(args.log), args.csv):
+        print(path)
+    return 0
+
+
+def _log_dir(log):
+    from pathlib import Path
+    path = Path(log)
+    return path if path.is_dir() else path.parent
 
 
 def cmd_info(args):
@@ -149,6 +200,22 @@ def build_parser():
     sim.add_argument('--rtol', type=float, default=1e-10, help='DOP853 relative tolerance')
     sim.add_argument('--out', help='log directory to create (rosbag2 MCAP)')
     sim.set_defaults(fn=cmd_simulate)
+    resim = sub.add_parser('resim', help='re-run a log\'s scenario and inputs, report deviations')
+    resim.add_argument('log', help='log directory or .mcap file')
+    resim.set_defaults(fn=cmd_resim)
+    plot = sub.add_parser('plot', help='PNG figures of a log (orientation, rates, torques, ...)')
+    plot.add_argument('log', help='log directory or .mcap file')
+    plot.add_argument('--out', help='directory for the PNG files (default: LOG/plots)')
+    plot.set_defaults(fn=cmd_plot)
+    compare = sub.add_parser('compare', help='PNG figures of the difference B − A of two logs')
+    compare.add_argument('log_a')
+    compare.add_argument('log_b')
+    compare.add_argument('--out', help='directory for the PNG files (default: ./compare)')
+    compare.set_defaults(fn=cmd_compare)
+    export = sub.add_parser('export', help='one CSV file per topic')
+    export.add_argument('log')
+    export.add_argument('--csv', required=True, help='directory for the CSV files')
+    export.set_defaults(fn=cmd_export)
     info = sub.add_parser('info', help='topics and message counts of a log')
     info.add_argument('log', help='log directory or .mcap file')
     info.set_defaults(fn=cmd_info)

@@ -1,0 +1,68 @@
+"""refuel resim: a log re-simulated from its stored scenario and inputs reproduces itself."""
+import math
+
+import pytest
+
+from refuel_ros.cli import main
+from refuel_ros.errors import RefuelError
+from refuel_ros.log import BagWriter
+from refuel_ros.resim import resimulate
+
+
+def test_offline_log_resimulates_with_zero_deviation(tmp_path, capsys):
+    out = tmp_path / 'run'
+    assert main(['simulate', 'trmm_55', '--duration', '300', '--rate', '0.5', '--out',
+                 str(out)]) == 0
+    deviations, what = resimulate(out)
+    assert 'refuel simulate' in what
+    assert {d.topic for d in deviations} >= {'refuel/attitude', 'refuel/torque/drag', '/clock'}
+    assert all(d.max_abs == 0.0 and d.unmatched == 0 and d.compared == 151 for d in deviations)
+    assert main(['resim', str(out)]) == 0
+    assert 'largest deviation 0.000e+00' in capsys.readouterr().out
+
+
+def test_log_without_scenario_is_refused(tmp_path):
+    with BagWriter(tmp_path / 'bare') as bag:
+        bag.add_topic('/x', 'std_msgs/msg/Float64')
+    with pytest.raises(RefuelError, match='no refuel_ros scenario record'):
+        resimulate(tmp_path / 'bare')
+
+
+def test_node_logs_resimulate_exactly(ros_context, tmp_path):
+    """Lockstep with a scripted controller, and free running with flow and torque commands."""
+    pytest.importorskip('rclpy')
+    from geometry_msgs.msg import Vector3Stamped
+    from std_msgs.msg import Float64
+
+    from ros_harness import Harness, stamp
+
+    for lockstep in (True, False):
+        log = tmp_path / f'node_{lockstep}'
+        h = Harness(ros_context, real_time_factor=0.0, lockstep=lockstep, record=str(log),
+                    control_timeout_s=0.05)
+        try:
+            torque = h.publisher(Vector3Stamped, 'refuel/control_torque')
+            flow = h.publisher(Float64, 'refuel/flow_rate_cmd')
+            answered = set()
+
+            def drive():
+                for msg in h.received['refuel/angular_velocity']:
+                    ns = stamp(msg)
+                    if ns not in answered:
+                        answered.add(ns)
+                        out = Vector3Stamped()
+                        out.header.stamp = msg.header.stamp
+                        out.header.frame_id = 'stack'
+                        out.vector.y = 0.01 * math.cos(ns / 1e8)
+                        torque.publish(out)
+                        if len(answered) % 20 == 0:
+                            flow.publish(Float64(data=0.002 * len(answered) % 0.05))
+                return h.node.steps >= 120
+            h.spin_until(drive)
+        finally:
+            h.close()
+        deviations, what = resimulate(log)
+        assert 'sim_node' in what
+        assert all(d.unmatched == 0 for d in deviations), deviations
+        assert max(d.max_abs for d in deviations) == 0.0, deviations
+        assert min(d.compared for d in deviations) >= 120
