@@ -35,6 +35,8 @@ setup(
         'console_scripts': [
             'refuel = refuel_ros.cli:main',
             'sim_node = refuel_ros.ros.sim_node:main',
+            'recorder_node = refuel_ros.ros.recorder_node:main',
+            'replay_node = refuel_ros.ros.replay_node:main',
         ],
     },
 )

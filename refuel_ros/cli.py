@@ -172,6 +172,31 @@ def _log_dir(log):
     return path if path.is_dir() else path.parent
 
 
+def cmd_record(args):
+    from .ros.recorder_node import main as recorder_main
+    ros_args = ['-p', f'output:={args.out}']
+    if args.topics:
+        ros_args += ['-p', f'topics:=[{",".join(args.topics)}]']
+    if args.all:
+        ros_args += ['-p', 'all_topics:=true']
+    return recorder_main(['refuel', '--ros-args', *ros_args, *args.ros_args])
+
+
+def cmd_replay(args):
+    from .ros.replay_node import main as replay_main
+    ros_args = ['-p', f'log:={args.log}', '-p', f'rate:={float(args.rate)}']
+    if args.loop:
+        ros_args += ['-p', 'loop:=true']
+    return replay_main(['refuel', '--ros-args', *ros_args, *args.ros_args])
+
+
+def cmd_repair(args):
+    from .log.repair import repair
+    kept = repair(args.log)
+    print(f'{args.log}: rebuilt with {kept} messages (the damaged file is kept as *.broken)')
+    return 0
+
+
 def cmd_info(args):
     from .log import BagReader
     bag = BagReader(args.log)
@@ -216,6 +241,24 @@ def build_parser():
     export.add_argument('log')
     export.add_argument('--csv', required=True, help='directory for the CSV files')
     export.set_defaults(fn=cmd_export)
+    record = sub.add_parser('record', help='record live topics to a log (runs recorder_node)')
+    record.add_argument('out', help='log directory to create')
+    record.add_argument('topics', nargs='*', help='topics (default: refuel/*, /clock, '
+                        '/diagnostics)')
+    record.add_argument('--all', action='store_true', help='record every topic')
+    record.add_argument('--ros-args', dest='ros_args', nargs=argparse.REMAINDER, default=[])
+    record.set_defaults(fn=cmd_record)
+    replay = sub.add_parser('replay', help='publish a log with its timing (runs replay_node)')
+    replay.add_argument('log')
+    replay.add_argument('--rate', type=float, default=1.0, help='speed factor')
+    replay.add_argument('--loop', action='store_true')
+    replay.add_argument('--ros-args', dest='ros_args', nargs=argparse.REMAINDER, default=[])
+    replay.set_defaults(fn=cmd_replay)
+    log = sub.add_parser('log', help='log maintenance')
+    log = log.add_subparsers(dest='log_command', required=True)
+    repair_cmd = log.add_parser('repair', help='rebuild a log whose writer was killed')
+    repair_cmd.add_argument('log', help='log directory')
+    repair_cmd.set_defaults(fn=cmd_repair)
     info = sub.add_parser('info', help='topics and message counts of a log')
     info.add_argument('log', help='log directory or .mcap file')
     info.set_defaults(fn=cmd_info)

@@ -32,12 +32,13 @@ def qos_profile(reliable=True, transient_local=False, depth=10):
 class BagWriter:
     """Write a rosbag2 MCAP directory. Use as a context manager, or call close()."""
 
-    def __init__(self, path, run_metadata=None, chunk_size=1 << 20):
+    def __init__(self, path, run_metadata=None, chunk_size=1 << 20, file_name=None):
         self.path = Path(path)
-        if self.path.exists():
-            raise RefuelError(f'{self.path}: already exists; choose a new log directory')
-        self.path.mkdir(parents=True)
-        self.file_name = f'{self.path.name}_0.mcap'
+        if file_name is None:
+            if self.path.exists():
+                raise RefuelError(f'{self.path}: already exists; choose a new log directory')
+            self.path.mkdir(parents=True)
+        self.file_name = file_name or f'{self.path.name}_0.mcap'
         self._file = open(self.path / self.file_name, 'wb')
         self._mcap = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
         self._mcap.start(profile='ros2', library='refuel_ros')
@@ -46,6 +47,8 @@ class BagWriter:
         self._first = None
         self._last = None
         self._run_metadata = dict(run_metadata or {})
+        if self._run_metadata:  # written first, so that it survives a crash (refuel log repair)
+            self._mcap.add_metadata(RUN_METADATA, self._run_metadata)
 
     def add_topic(self, name, msgtype, qos=None, type_hash=None, schema=None):
         """Register a topic (absolute name) of msgtype; qos is a list of qos_profile() dicts."""
@@ -73,6 +76,10 @@ class BagWriter:
         self._first = t_ns if self._first is None else min(self._first, t_ns)
         self._last = t_ns if self._last is None else max(self._last, t_ns)
 
+    def flush(self):
+        """Push completed chunks to the operating system (a crash then keeps them)."""
+        self._file.flush()
+
     def close(self):
         """Finish the MCAP file (summary, statistics) and write metadata.yaml."""
         if self._file.closed:
@@ -80,8 +87,6 @@ class BagWriter:
         info = self._bag_metadata()
         self._mcap.add_metadata('rosbag2', {'serialized_metadata': yaml.safe_dump(
             {'rosbag2_bagfile_information': info}, sort_keys=False)})
-        if self._run_metadata:
-            self._mcap.add_metadata(RUN_METADATA, self._run_metadata)
         self._mcap.finish()
         self._file.close()
         with open(self.path / 'metadata.yaml', 'w', encoding='utf-8') as f:
@@ -148,6 +153,8 @@ class BagReader:
             raise RefuelError(f'{self.mcap_path}: MCAP file has no summary section')
         self.topics = {c.topic: summary.schemas[c.schema_id].name
                        for c in summary.channels.values()}
+        self.offered_qos = {c.topic: yaml.safe_load(c.metadata.get('offered_qos_profiles', ''))
+                            or [] for c in summary.channels.values()}
         self.counts = {summary.channels[cid].topic: n
                        for cid, n in summary.statistics.channel_message_counts.items()}
 

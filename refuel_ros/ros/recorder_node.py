@@ -1,0 +1,139 @@
+"""recorder_node: record live topics from any publisher into a rosbag2 MCAP log (DESIGN.md §4).
+
+Run:  ros2 run refuel_ros recorder_node --ros-args -p output:=runs/live
+
+Subscriptions are raw (the CDR bytes as received, no deserialise/re-serialise), with QoS
+matched to the publishers (reliable only if every publisher offers it; transient_local only if
+every publisher offers it). The graph is scanned every ``discovery_period_s`` so publishers that
+appear later are recorded too. Log time is the recorder's clock at reception (wall time, or sim
+time with use_sim_time:=true), as rosbag2 does. SIGINT/SIGTERM finalise the log; after a
+SIGKILL, ``refuel log repair`` rebuilds it from the chunks already on disk.
+"""
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from rcl_interfaces.msg import ParameterDescriptor
+
+from ..errors import RefuelError
+from ..log.bag import BagWriter, qos_profile
+from .types import RclpyTypes
+
+DEFAULT_TOPICS = ('/clock', '/diagnostics')  # plus every topic under refuel/ (namespaced)
+
+
+def _descriptor(text, read_only=True):
+    return ParameterDescriptor(description=text, read_only=read_only)
+
+
+class RecorderNode(Node):
+    """Writes every message of the selected topics to one log directory."""
+
+    def __init__(self, **kwargs):
+        super().__init__('recorder_node', **kwargs)
+        self.declare_parameter('output', '', _descriptor('log directory to create'))
+        self.declare_parameter('topics', [''], _descriptor(
+            'topics to record; empty: every refuel/* topic, /clock and /diagnostics'))
+        self.declare_parameter('all_topics', False, _descriptor('record every topic'))
+        self.declare_parameter('discovery_period_s', 1.0,
+                               _descriptor('wall seconds between graph scans'))
+        self.declare_parameter('status_period_s', 5.0, _descriptor('status line period'))
+        output = self.get_parameter('output').value
+        if not output:
+            raise RefuelError('recorder_node needs -p output:=<log directory>')
+        self.topics = [t for t in self.get_parameter('topics').value if t]
+        self.all_topics = self.get_parameter('all_topics').value
+        self.bag = BagWriter(output, {'generator': 'recorder_node'})
+        self.types = RclpyTypes()
+        self.subscribed = {}
+        self.count = 0
+        self.bytes = 0
+        self.create_timer(self.get_parameter('discovery_period_s').value, self._discover)
+        period = self.get_parameter('status_period_s').value
+        if period > 0.0:
+            self.create_timer(period, self._log_status)
+        self._discover()
+        self.get_logger().info(f'recording to {output}')
+
+    def _wanted(self, name):
+        if self.all_topics:
+            return True
+        if self.topics:
+            return name in self.topics or name in [self.resolve_topic_name(t)
+                                                   for t in self.topics]
+        return name in DEFAULT_TOPICS or '/refuel/' in name
+
+    def _discover(self):
+        for name, type_names in self.get_topic_names_and_types():
+            if name in self.subscribed or not self._wanted(name) or len(type_names) != 1:
+                continue
+            infos = self.get_publishers_info_by_topic(name)
+            if not infos:
+                continue
+            self._subscribe(name, type_names[0], infos)
+
+    def _subscribe(self, name, msgtype, infos):
+        try:
+            msg_class = self.types[msgtype]
+        except (ImportError, AttributeError, ValueError):
+            self.get_logger().warning(f'{name}: type {msgtype} not installed, not recorded')
+            self.subscribed[name] = None
+            return
+        offered = [i.qos_profile for i in infos]
+        reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+        latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+        qos = QoSProfile(depth=1000,
+                         reliability=ReliabilityPolicy.RELIABLE if reliable
+                         else ReliabilityPolicy.BEST_EFFORT,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+                         else DurabilityPolicy.VOLATILE)
+        self.bag.add_topic(name, msgtype, type_hash=str(infos[0].topic_type_hash), qos=[
+            qos_profile(reliable=q.reliability == ReliabilityPolicy.RELIABLE,
+                        transient_local=q.durability == DurabilityPolicy.TRANSIENT_LOCAL,
+                        depth=0) for q in offered])
+        self.subscribed[name] = self.create_subscription(
+            msg_class, name, lambda data, n=name: self._write(n, data), qos, raw=True)
+        self.get_logger().info(f'recording {name} [{msgtype}]')
+
+    def _write(self, name, data):
+        self.bag.write(name, self.get_clock().now().nanoseconds, data)
+        self.count += 1
+        self.bytes += len(data)
+
+    def _log_status(self):
+        self.bag.flush()
+        recorded = sum(1 for s in self.subscribed.values() if s is not None)
+        self.get_logger().info(f'{self.count} messages, {self.bytes / 1e6:.2f} MB from '
+                               f'{recorded} topics')
+
+    def close(self):
+        """Finalise the log (summary, metadata.yaml)."""
+        self.bag.close()
+        text = f'log finalised: {self.count} messages'
+        if self.context.ok():
+            self.get_logger().info(text)
+        else:
+            print(f'[recorder_node] {text}', file=sys.stderr)
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = RecorderNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RefuelError as exc:
+        rclpy.logging.get_logger('recorder_node').fatal(str(exc))
+        code = 2
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

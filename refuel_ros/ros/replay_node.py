@@ -1,0 +1,141 @@
+"""replay_node: republish a log's messages with their recorded timing (DESIGN.md §4).
+
+Run:  ros2 run refuel_ros replay_node --ros-args -p log:=runs/oe -p rate:=10.0
+
+Messages go out as the recorded CDR bytes, on their recorded topics (``remap`` entries
+``/from:=/to`` rename them; ``topics`` restricts them), with each topic's recorded QoS
+reliability and durability, spaced by their log times divided by ``rate``, optionally in a
+``loop``. /clock is republished from the log; a log without /clock gets one built from its log
+times, so use_sim_time consumers follow the replay. Pacing is on the steady clock.
+"""
+import time
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rosgraph_msgs.msg import Clock
+
+from ..errors import RefuelError
+from ..log import BagReader
+from ..messages import CLOCK
+from .types import RclpyTypes
+
+
+def _descriptor(text):
+    return ParameterDescriptor(description=text, read_only=True)
+
+
+def _qos(bag, topic):
+    """QoS of the first recorded offer of topic (reliable/volatile if none recorded)."""
+    profiles = bag.offered_qos.get(topic) or [{}]
+    first = profiles[0]
+    return QoSProfile(
+        depth=10 if topic != CLOCK else 1,
+        reliability=ReliabilityPolicy.BEST_EFFORT if first.get('reliability') == 'best_effort'
+        else ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL
+        if first.get('durability') == 'transient_local' else DurabilityPolicy.VOLATILE)
+
+
+class ReplayNode(Node):
+    """Publishes a log; `schedule` is the list of (offset_s, topic, bytes) it walks through."""
+
+    def __init__(self, **kwargs):
+        super().__init__('replay_node', **kwargs)
+        self.declare_parameter('log', '', _descriptor('log directory or .mcap file'))
+        self.declare_parameter('rate', 1.0, _descriptor('replay speed factor (> 0)'))
+        self.declare_parameter('loop', False, _descriptor('start again at the end'))
+        self.declare_parameter('topics', [''], _descriptor('topics to replay; empty: all'))
+        self.declare_parameter('remap', [''], _descriptor('renames, each "/from:=/to"'))
+        path = self.get_parameter('log').value
+        if not path:
+            raise RefuelError('replay_node needs -p log:=<log directory>')
+        self.rate = self.get_parameter('rate').value
+        if not self.rate > 0.0:
+            raise RefuelError('rate must be > 0')
+        self.loop = self.get_parameter('loop').value
+        wanted = [t for t in self.get_parameter('topics').value if t]
+        remap = dict(r.split(':=', 1) for r in self.get_parameter('remap').value if ':=' in r)
+        bag = BagReader(path)
+        self.schedule, self.pubs = self._load(bag, wanted, remap)
+        self.position = 0
+        self.start = None
+        self.lateness = []  # actual − scheduled publish time of every message (s)
+        self.done = not self.schedule
+        self.get_logger().info(f'replaying {len(self.schedule)} messages of {path} at '
+                               f'{self.rate:g}x' + (', looping' if self.loop else ''))
+
+    def _load(self, bag, wanted, remap):
+        types = RclpyTypes()
+        pubs = {}
+        for topic, msgtype in bag.topics.items():
+            if wanted and topic not in wanted:
+                continue
+            pubs[topic] = self.create_publisher(types[msgtype], remap.get(topic, topic),
+                                                _qos(bag, topic))
+        if CLOCK not in bag.topics and (not wanted or CLOCK in wanted):
+            pubs[CLOCK] = self.create_publisher(Clock, CLOCK, _qos(bag, CLOCK))
+            self._synthetic_clock = True
+        else:
+            self._synthetic_clock = False
+        schedule = [(t_ns, topic, data) for topic, t_ns, data in bag.raw_messages(list(pubs))]
+        if not schedule:
+            return [], pubs
+        t0 = schedule[0][0]
+        return [((t - t0) * 1e-9, topic, data) for t, topic, data in schedule], pubs
+
+    def tick(self):
+        """Publish every message now due; return seconds until the next one."""
+        if self.done:
+            return 0.1
+        now = time.monotonic()
+        if self.start is None:
+            self.start = now
+        while self.position < len(self.schedule):
+            offset, topic, data = self.schedule[self.position]
+            due = self.start + offset / self.rate
+            if due > now:
+                return due - now
+            if self._synthetic_clock and (self.position == 0
+                                          or self.schedule[self.position - 1][0] != offset):
+                ns = int(round(offset * 1e9))
+                clock = Clock()
+                clock.clock.sec, clock.clock.nanosec = divmod(ns, 1_000_000_000)
+                self.pubs[CLOCK].publish(clock)
+            self.pubs[topic].publish(data)
+            self.lateness.append(time.monotonic() - due)
+            self.position += 1
+        if self.loop:
+            self.position, self.start = 0, None
+            return 0.0
+        self.done = True
+        self.get_logger().info('replay finished')
+        return 0.1
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = ReplayNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not node.done:
+            executor.spin_once(timeout_sec=min(node.tick(), 0.05))
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RefuelError as exc:
+        rclpy.logging.get_logger('replay_node').fatal(str(exc))
+        code = 2
+    except Exception:
+        if rclpy.ok():  # a signal mid-publish shuts the context down under us
+            raise
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

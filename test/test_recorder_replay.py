@@ -1,0 +1,151 @@
+"""recorder_node and replay_node over real DDS; repair of a recorder killed with SIGKILL."""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+
+from refuel_ros.errors import RefuelError  # noqa: E402
+from refuel_ros.log import BagReader  # noqa: E402
+from refuel_ros.log.repair import repair  # noqa: E402
+from refuel_ros.ros.recorder_node import RecorderNode  # noqa: E402
+from refuel_ros.ros.replay_node import ReplayNode  # noqa: E402
+from refuel_ros.ros.sim_node import SimNode  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+def _spin_until(executor, predicate, tick=None, timeout=30.0):
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        assert time.monotonic() < deadline, 'condition not reached in time'
+        wait = tick() if tick else 0.01
+        executor.spin_once(timeout_sec=min(wait, 0.01))
+
+
+def test_recorder_keeps_every_message_byte_identical(ros_context, tmp_path):
+    """sim_node records itself in-process (ground truth); recorder_node records over DDS:
+    200 steps later both hold the same messages, in order, none lost."""
+    truth, live = tmp_path / 'truth', tmp_path / 'live'
+    executor = SingleThreadedExecutor(context=ros_context)
+    recorder = RecorderNode(context=ros_context, parameter_overrides=[
+        Parameter('output', value=str(live)), Parameter('discovery_period_s', value=0.05)])
+    sim = SimNode(context=ros_context, parameter_overrides=[
+        Parameter('real_time_factor', value=2.0), Parameter('record', value=str(truth))])
+    sim.paused = True  # hold until the recorder has found and matched every topic
+    executor.add_node(recorder)
+    executor.add_node(sim)
+    topics = [p.topic_name for p in sim.pubs.values()]
+    _spin_until(executor, lambda: all(t in recorder.subscribed for t in topics) and all(
+        p.get_subscription_count() > 0 for p in sim.pubs.values()))
+    sim.paused = False
+    sim._schedule_from_now()
+    first = sim.steps
+    _spin_until(executor, lambda: sim.steps >= first + 200, tick=sim.tick)
+    sim.paused = True
+    _spin_until(executor, lambda: all(recorder.bag._topics[t]['count'] >= 200 for t in topics
+                                      if t != '/clock'))
+    sim.close()
+    recorder.close()
+    executor.shutdown()
+    sim.destroy_node()
+    recorder.destroy_node()
+    truth_bag, live_bag = BagReader(truth), BagReader(live)
+    assert _metadata_counts(live) == live_bag.counts
+    for topic in topics:
+        recorded = [_canonical(live_bag, topic, d) for _, _, d in live_bag.raw_messages([topic])]
+        expected = [_canonical(truth_bag, topic, d)
+                    for _, _, d in truth_bag.raw_messages([topic])][-200:]
+        if topic == '/clock':  # best effort: may lose samples, never reorders or changes them
+            assert set(recorded) <= set(expected) and len(recorded) > 150
+        else:
+            assert recorded == expected, topic
+        assert live_bag.topics[topic] == truth_bag.topics[topic]
+
+
+def _canonical(bag, topic, data):
+    """CDR with padding zeroed: Fast CDR leaves padding bytes uninitialised, so the same
+    message may differ there; a rosbags decode/encode round trip zeroes them."""
+    from refuel_ros.log import types
+    return types.serialize(types.deserialize(data, bag.topics[topic]), bag.topics[topic])
+
+
+def _metadata_counts(path):
+    import yaml
+    meta = yaml.safe_load((path / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    return {t['topic_metadata']['name']: t['message_count']
+            for t in meta['topics_with_message_count']}
+
+
+def test_replay_into_recorder_reproduces_messages_and_timing(ros_context, tmp_path):
+    from refuel_ros.cli import main as cli
+    source, copy = tmp_path / 'source', tmp_path / 'copy'
+    assert cli(['simulate', 'oe_astro_nextsat', '--duration', '20', '--rate', '5',
+                '--out', str(source)]) == 0
+    executor = SingleThreadedExecutor(context=ros_context)
+    recorder = RecorderNode(context=ros_context, parameter_overrides=[
+        Parameter('output', value=str(copy)), Parameter('discovery_period_s', value=0.05)])
+    replay = ReplayNode(context=ros_context, parameter_overrides=[
+        Parameter('log', value=str(source)), Parameter('rate', value=10.0)])
+    executor.add_node(recorder)
+    executor.add_node(replay)
+    _spin_until(executor, lambda: set(replay.pubs) <= set(recorder.subscribed) and all(
+        p.get_subscription_count() > 0 for p in replay.pubs.values()))
+    _spin_until(executor, lambda: replay.done, tick=replay.tick)
+    for _ in range(200):
+        executor.spin_once(timeout_sec=0.005)
+    recorder.close()
+    executor.shutdown()
+    lateness = np.array(replay.lateness)
+    replay.destroy_node()
+    recorder.destroy_node()
+    original, again = BagReader(source), BagReader(copy)
+    for topic in original.topics:
+        a = [d for _, _, d in original.raw_messages([topic])]
+        b = [d for _, _, d in again.raw_messages([topic])]
+        assert a == b, topic
+    times = np.array([t for _, t, _ in again.raw_messages(['/refuel/attitude'])]) * 1e-9
+    np.testing.assert_allclose(np.diff(times), 0.2 / 10.0, atol=0.01)  # 5 Hz log at 10x
+    assert np.percentile(np.abs(lateness), 99) < 0.01
+    assert again.counts['/clock'] == original.counts['/clock']
+
+
+def test_sigkilled_recorder_log_is_repaired(ros_domain, tmp_path):
+    """A recorder killed mid-run keeps every message of the chunks it had flushed."""
+    log = tmp_path / 'killed'
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_domain))
+    bin_dir = os.path.dirname(sys.executable)
+    sim = subprocess.Popen([os.path.join(bin_dir, 'sim_node'), '--ros-args', '-p',
+                            'real_time_factor:=0.0', '-p', 'status_period_s:=0.0'], env=env,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    rec = subprocess.Popen([os.path.join(bin_dir, 'recorder_node'), '--ros-args', '-p',
+                            f'output:={log}', '-p', 'status_period_s:=0.2'], env=env,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        mcap = log / 'killed_0.mcap'
+        deadline = time.monotonic() + 60
+        while not (mcap.exists() and mcap.stat().st_size > 3_000_000):
+            assert time.monotonic() < deadline, 'recorder wrote too little'
+            time.sleep(0.2)  # polling a file size, not synchronising with DDS
+        rec.send_signal(signal.SIGKILL)
+        rec.wait(timeout=30)
+    finally:
+        sim.send_signal(signal.SIGINT)
+        sim.wait(timeout=30)
+    with pytest.raises(RefuelError, match='not a complete MCAP file'):
+        BagReader(log)
+    kept = repair(log)
+    bag = BagReader(log)
+    assert kept == sum(bag.counts.values()) > 1000
+    assert (log / 'killed_0.mcap.broken').is_file()
+    from rosbags.highlevel import AnyReader
+    with AnyReader([log]) as reader:
+        assert sum(1 for _ in reader.messages()) == kept
