@@ -123,6 +123,55 @@ def cmd_simulate(args):
     return 0
 
 
+def sweep_variants(scenario, assignment):
+    """[(value text, Scenario)] for KEY=V1,V2,... applied to the scenario's YAML (KEY is a
+    dotted path such as transfer.rate or tanks.1.fuel)."""
+    import yaml
+
+    from .scenario import parse_scenario
+    if '=' not in assignment:
+        raise RefuelError(f'--set {assignment!r}: expected KEY=V1,V2,... (e.g. transfer.rate='
+                          '0.01,0.05)')
+    key, values = assignment.split('=', 1)
+    variants = []
+    for text in values.split(','):
+        data = yaml.safe_load(scenario.text)
+        node, parts = data, key.split('.')
+        for part in parts[:-1]:
+            node = node[int(part)] if isinstance(node, list) else node.get(part)
+            if node is None:
+                raise RefuelError(f'--set: {key}: no {part!r} in scenario {scenario.name}')
+        leaf = int(parts[-1]) if isinstance(node, list) else parts[-1]
+        node[leaf] = yaml.safe_load(text)
+        variants.append((text, parse_scenario(yaml.safe_dump(data, sort_keys=False),
+                                              f'{scenario.name} with {key}={text}')))
+    return key, variants
+
+
+def cmd_sweep(args):
+    from pathlib import Path
+
+    from .dynamics import Simulator
+    from .log import write_trajectory
+    from .scenario import load_scenario
+    key, variants = sweep_variants(load_scenario(args.scenario), args.set)
+    print(f'{key:>16s} {"duration s":>11s} {"moved kg":>9s} {"|w| end/start":>14s} '
+          f'{"I_yy end/start":>15s} {"|H| change":>11s}')
+    for text, scenario in variants:
+        duration = args.duration if args.duration is not None else default_duration(scenario)
+        sim = Simulator(scenario)
+        tr = run_simulation(sim, duration, args.rate, None, 1e-10, lambda done, total: None)
+        h = np.linalg.norm(tr.angular_momentum, axis=1)
+        w = np.linalg.norm(tr.omega, axis=1)
+        print(f'{text:>16s} {duration:11.1f} {tr.transferred[-1]:9.3f} {w[-1] / w[0]:14.6f} '
+              f'{tr.inertia[-1, 1, 1] / tr.inertia[0, 1, 1]:15.6f} {h[-1] / h[0] - 1:11.2e}')
+        if args.out:
+            write_trajectory(Path(args.out) / f'{key}={text}', tr, scenario,
+                             generator='refuel simulate', integrator='DOP853 rtol=1e-10',
+                             duration=duration, rate=args.rate, step=None, rtol=1e-10)
+    return 0
+
+
 def cmd_resim(args):
     from .resim import resimulate
     deviations, what = resimulate(args.log)
@@ -225,6 +274,14 @@ def build_parser():
     sim.add_argument('--rtol', type=float, default=1e-10, help='DOP853 relative tolerance')
     sim.add_argument('--out', help='log directory to create (rosbag2 MCAP)')
     sim.set_defaults(fn=cmd_simulate)
+    sweep = sub.add_parser('sweep', help='run a scenario for several values of one key')
+    sweep.add_argument('scenario')
+    sweep.add_argument('--set', required=True, metavar='KEY=V1,V2,...',
+                       help='dotted key in the scenario file, e.g. transfer.rate=0.01,0.05')
+    sweep.add_argument('--duration', type=float, help='sim seconds (default: transfer + 10 %%)')
+    sweep.add_argument('--rate', type=float, default=DEFAULT_RATE_HZ, help='output samples/s')
+    sweep.add_argument('--out', help='directory for one log per value')
+    sweep.set_defaults(fn=cmd_sweep)
     resim = sub.add_parser('resim', help='re-run a log\'s scenario and inputs, report deviations')
     resim.add_argument('log', help='log directory or .mcap file')
     resim.set_defaults(fn=cmd_resim)

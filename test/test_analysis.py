@@ -89,3 +89,25 @@ def test_plot_command_writes_pngs_next_to_the_log(runs, capsys):
     path, _ = runs['transfer']
     assert main(['plot', str(path)]) == 0
     assert (path / 'plots' / 'torques.png').is_file()
+
+
+def test_foxglove_layout_plots_only_topics_the_node_publishes():
+    import json
+    import re
+
+    from refuel_ros.environment.model import SOURCES
+    from refuel_ros.messages import output_topics
+    from refuel_ros.resources import config_path
+    layout = json.loads(config_path('foxglove_layout.json').read_text())
+    published = {'/' + t.lstrip('/') for t in output_topics(
+        ('mass_flow', 'control', 'total') + SOURCES)} | {'/diagnostics'}
+    panels = layout['configById']
+    paths = [p['value'] for c in panels.values() for p in c.get('paths', [])]
+    paths += [c['topicPath'] for c in panels.values() if 'topicPath' in c]
+    assert len(paths) > 10
+    for path in paths:
+        assert re.match(r'^(/[a-z_0-9/]+?)(\.|$)', path).group(1) in published, path
+
+    def leaves(node):
+        return [node] if isinstance(node, str) else leaves(node['first']) + leaves(node['second'])
+    assert sorted(leaves(layout['layout'])) == sorted(panels)

@@ -36,3 +36,20 @@ def test_errors_exit_2_with_one_line_and_no_traceback(tmp_path):
 def test_scenarios_lists_descriptions(capsys):
     assert main(['scenarios']) == 0
     assert 'trmm_55 ' in capsys.readouterr().out
+
+
+def test_sweep_runs_each_value_and_shows_rate_independence(tmp_path, capsys):
+    """PHYSICS.md §1.9: torque-free, ω(T)/ω(0) = I(0)/I(T) whatever ṁ; here with the
+    environment on it differs slightly per rate, and every variant writes its log."""
+    assert main(['sweep', 'oe_astro_nextsat', '--set', 'transfer.rate=0.01,0.05',
+                 '--duration', '1500', '--rate', '0.1', '--out', str(tmp_path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split()[0] == 'transfer.rate' and len(lines) == 3
+    assert [line.split()[0] for line in lines[1:]] == ['0.01', '0.05']
+    assert all(float(line.split()[2]) == 14.5 for line in lines[1:])
+    assert (tmp_path / 'transfer.rate=0.05' / 'metadata.yaml').is_file()
+
+
+def test_sweep_rejects_unknown_keys(capsys):
+    assert main(['sweep', 'oe_astro_nextsat', '--set', 'transfer.speed=1,2']) == 2
+    assert 'transfer.speed' in capsys.readouterr().err
