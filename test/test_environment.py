@@ -12,10 +12,10 @@ from refuel_ros.environment.drag import drag_force_torque
 from refuel_ros.environment.facets import Facet, body_facets
 from refuel_ros.environment.gravity_gradient import gravity_gradient_torque
 from refuel_ros.environment.orbit import MU_EARTH, R_EARTH, mean_motion
-from refuel_ros.environment.plume import Thruster, momentum_flux, plume_force_torque
+from refuel_ros.environment.plume import momentum_flux, plume_force_torque
 from refuel_ros.environment.srp import srp_force_torque
 from refuel_ros.environment.sun import in_shadow, julian_date, sun_position
-from refuel_ros.scenario import load_scenario, scenario_from_dict
+from refuel_ros.scenario import Thruster, load_scenario, scenario_from_dict
 
 from helpers import mission
 
@@ -127,7 +127,7 @@ def test_drag_lever_arm_follows_the_com_linearly():
 def test_docking_faces_in_contact_are_not_exposed():
     facets = body_facets(load_scenario('oe_astro_nextsat').bodies)
     at_interface = [f for f in facets if f.centroid == (0.0, 0.0, 0.0)]
-    assert [(f.body, f.area) for f in at_interface] == [(0, pytest.approx(1.8 ** 2 - 1.0))]
+    assert [(f.body, f.area) for f in at_interface] == [('astro', pytest.approx(1.8 ** 2 - 1.0))]
     frontal = sum(f.area for f in facets if f.normal == (1.0, 0.0, 0.0))
     assert frontal == pytest.approx(1.8 ** 2)
 
@@ -162,11 +162,11 @@ def test_eclipse_fraction_of_a_circular_orbit():
 def test_flat_plate_srp_absorbing_and_specular_limits():
     p, theta = 4.56e-6, math.radians(30.0)
     sun = (math.cos(theta), math.sin(theta), 0.0)  # plate normal +x
-    plate = [Facet(2.0, (1.0, 0.0, 0.0), (0.0, 0.0, 1.0), 0, 0.0, 0.0)]
+    plate = [Facet(2.0, (1.0, 0.0, 0.0), (0.0, 0.0, 1.0), 'p', 0.0, 0.0)]
     force, torque = srp_force_torque(p, sun, plate, (0.0, 0.0, 0.0))
     np.testing.assert_allclose(force, -p * 2.0 * math.cos(theta) * np.array(sun), rtol=1e-14)
     np.testing.assert_allclose(torque, np.cross((0, 0, 1.0), force), rtol=1e-14)
-    mirror = [Facet(2.0, (1.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0, 1.0, 0.0)]
+    mirror = [Facet(2.0, (1.0, 0.0, 0.0), (0.0, 0.0, 0.0), 'p', 1.0, 0.0)]
     force, _ = srp_force_torque(p, sun, mirror, (0.0, 0.0, 0.0))
     np.testing.assert_allclose(force, (-2 * p * 2.0 * math.cos(theta) ** 2, 0, 0), atol=1e-20)
     assert srp_force_torque(p, (-1.0, 0.0, 0.0), plate, (0, 0, 0)) == ((0, 0, 0), (0, 0, 0))
@@ -192,9 +192,9 @@ def test_plume_momentum_flux_over_a_hemisphere_is_the_thrust():
 
 
 def test_plume_reaction_and_a_far_plate_feels_nothing():
-    jet = Thruster('t', 0, (0.0, 0.0, 1.0), (1.0, 0.0, 0.0), 10.0, 5.0, 0.0, ((0.0, 10.0),))
-    near = [Facet(1.0, (-1.0, 0.0, 0.0), (2.0, 0.0, 1.0), 1, 0.0, 0.0)]
-    far = [Facet(1.0, (-1.0, 0.0, 0.0), (2000.0, 0.0, 1.0), 1, 0.0, 0.0)]
+    jet = Thruster('t', 'a', (0.0, 0.0, 1.0), (1.0, 0.0, 0.0), 10.0, 5.0, 0.0, ((0.0, 10.0),))
+    near = [Facet(1.0, (-1.0, 0.0, 0.0), (2.0, 0.0, 1.0), 'b', 0.0, 0.0)]
+    far = [Facet(1.0, (-1.0, 0.0, 0.0), (2000.0, 0.0, 1.0), 'b', 0.0, 0.0)]
     force, torque = plume_force_torque(5.0, [jet], [], (0.0, 0.0, 0.0))
     assert force == (-10.0, 0.0, 0.0) and torque == pytest.approx((0.0, -10.0, 0.0))
     near_force, _ = plume_force_torque(5.0, [jet], near, (0.0, 0.0, 0.0))

@@ -1,7 +1,7 @@
 """Flat-plate surface model of the dry bodies, for drag, SRP and plume impingement.
 
 A facet is a flat plate fixed in the ``stack`` frame: area (m²), outward unit normal, centroid
-(m, stack coordinates), the index of its body and optical fractions (specular, diffuse; the rest
+(m, stack coordinates), the name of its body and optical fractions (specular, diffuse; the rest
 is absorbed). Boxes give 6 faces; cylinders ``CYLINDER_SIDES`` side plates plus two end caps;
 point bodies none. Faces pressed together at the docking interface (opposite normals, same
 centroid) lose the overlapping area: min(A1, A2) from each, which is exact for the coaxial
@@ -18,7 +18,7 @@ class Facet:
     area: float
     normal: tuple
     centroid: tuple
-    body: int
+    body: str
     specular: float
     diffuse: float
 
@@ -59,7 +59,7 @@ def _cylinder_faces(radius, length, axis, center):
 def body_facets(bodies):
     """Facets of every body (tuple of Facet), with docking-interface contact removed."""
     plates = []
-    for index, body in enumerate(bodies):
+    for body in bodies:
         shape = body.shape
         if shape.kind == 'box':
             faces = _box_faces(shape.size, body.position)
@@ -67,7 +67,7 @@ def body_facets(bodies):
             faces = _cylinder_faces(shape.radius, shape.length, shape.axis, body.position)
         else:
             faces = []
-        plates += [[area, normal, centroid, index, body.specular, body.diffuse]
+        plates += [[area, normal, centroid, body.name, body.specular, body.diffuse]
                    for area, normal, centroid in faces]
     _remove_contact(plates)
     return tuple(Facet(*p) for p in plates if p[0] > 1e-12)

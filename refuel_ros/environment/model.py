@@ -11,7 +11,7 @@ from .drag import drag_force_torque
 from .facets import body_facets
 from .gravity_gradient import gravity_gradient_torque
 from .orbit import MU_EARTH, OMEGA_EARTH, R_EARTH
-from .plume import Thruster, plume_force_torque
+from .plume import plume_force_torque
 from .srp import srp_force_torque
 from .sun import AU, SOLAR_PRESSURE_1AU, in_shadow, julian_date, sun_position
 from .vec import ZERO
@@ -36,10 +36,7 @@ class Environment:
         self.cd_model = env.drag_cd_model
         self.facets = body_facets(scenario.bodies)
         self.epoch_jd = julian_date(scenario.orbit.epoch)
-        names = [b.name for b in scenario.bodies]
-        self.thrusters = tuple(
-            Thruster(t.name, names.index(t.body), t.position, t.direction, t.thrust,
-                     t.exponent, t.specular, t.schedule) for t in scenario.thrusters)
+        self.thrusters = scenario.thrusters
 
     def evaluate(self, t, r, v, r_nb, inertia, com):
         """({source: force N}, {source: torque N·m}, in_shadow) in stack axes.

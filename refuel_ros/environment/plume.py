@@ -2,30 +2,19 @@
 
 Free-molecular cosine-power plume: momentum-flux density at distance r and off-axis angle φ,
 Π = F_T (n + 1) cosⁿ φ / (2π r²) for φ ≤ 90 deg, whose integral over a hemisphere is F_T.
+
+Thrusters are ``scenario.Thruster`` records: body (name), nozzle position (m, stack), exhaust
+direction (unit, stack axes), thrust (N), cosine exponent, specular fraction of the impinging
+flow, firing windows ((t_start, t_end), ...) in sim seconds.
 """
 import math
-from dataclasses import dataclass
 
 from .vec import ZERO, add, cross, dot, norm, scale, sub
 
 
-@dataclass(frozen=True)
-class Thruster:
-    """A thruster on body index ``body``: nozzle position (m, stack), exhaust direction (unit,
-    stack axes), thrust (N), cosine exponent, specular fraction of impinging flow, and firing
-    windows ((t_start, t_end), ...) in sim seconds."""
-
-    name: str
-    body: int
-    position: tuple
-    direction: tuple
-    thrust: float
-    exponent: float
-    specular: float
-    schedule: tuple
-
-    def firing(self, t):
-        return any(start <= t < end for start, end in self.schedule)
+def firing(thruster, t):
+    """True while t (sim s) is inside one of the thruster's firing windows."""
+    return any(start <= t < end for start, end in thruster.schedule)
 
 
 def momentum_flux(thrust, exponent, distance, cos_off_axis):
@@ -60,7 +49,7 @@ def plume_force_torque(t, thrusters, facets, com):
     reaction −F_T d̂ at the nozzle plus the impingement on the other bodies' facets."""
     force, torque = ZERO, ZERO
     for th in thrusters:
-        if not th.firing(t):
+        if not firing(th, t):
             continue
         reaction = scale(-th.thrust, th.direction)
         force = add(force, reaction)

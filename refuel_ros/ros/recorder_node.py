@@ -9,10 +9,7 @@ appear later are recorded too. Log time is the recorder's clock at reception (wa
 time with use_sim_time:=true), as rosbag2 does. SIGINT/SIGTERM finalise the log; after a
 SIGKILL, ``refuel log repair`` rebuilds it from the chunks already on disk.
 """
-import sys
-
 import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
@@ -20,6 +17,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 
 from ..errors import RefuelError
 from ..log.bag import BagWriter, qos_profile
+from .lifetime import run_node, say
 from .types import RclpyTypes
 
 DEFAULT_TOPICS = ('/clock', '/diagnostics')  # plus every topic under refuel/ (namespaced)
@@ -112,28 +110,8 @@ class RecorderNode(Node):
     def close(self):
         """Finalise the log (summary, metadata.yaml)."""
         self.bag.close()
-        text = f'log finalised: {self.count} messages'
-        if self.context.ok():
-            self.get_logger().info(text)
-        else:
-            print(f'[recorder_node] {text}', file=sys.stderr)
+        say(self, f'log finalised: {self.count} messages')
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = RecorderNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RefuelError as exc:
-        rclpy.logging.get_logger('recorder_node').fatal(str(exc))
-        code = 2
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run_node('recorder_node', RecorderNode, rclpy.spin, args)

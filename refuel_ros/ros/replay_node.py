@@ -11,7 +11,7 @@ times, so use_sim_time consumers follow the replay. Pacing is on the steady cloc
 import time
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
@@ -21,6 +21,7 @@ from rosgraph_msgs.msg import Clock
 from ..errors import RefuelError
 from ..log import BagReader
 from ..messages import CLOCK
+from .lifetime import run_node
 from .types import RclpyTypes
 
 
@@ -116,26 +117,12 @@ class ReplayNode(Node):
         return 0.1
 
 
+def _loop(node):
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    while rclpy.ok() and not node.done:
+        executor.spin_once(timeout_sec=min(node.tick(), 0.05))
+
+
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = ReplayNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while rclpy.ok() and not node.done:
-            executor.spin_once(timeout_sec=min(node.tick(), 0.05))
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RefuelError as exc:
-        rclpy.logging.get_logger('replay_node').fatal(str(exc))
-        code = 2
-    except Exception:
-        if rclpy.ok():  # a signal mid-publish shuts the context down under us
-            raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run_node('replay_node', ReplayNode, _loop, args)

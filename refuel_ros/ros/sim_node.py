@@ -9,12 +9,11 @@ thread and spins the executor between steps (ROS2.md §2.4): this keeps a lockst
 blocking the subscription that ends it.
 """
 import math
-import sys
 import time
 
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -31,6 +30,7 @@ from ..errors import RefuelError
 from ..messages import (
     CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, MessageBuilder, output_topics, stamp_ns)
 from ..scenario import DEFAULT_SCENARIO, load_scenario
+from .lifetime import run_node, say
 from .recording import NodeRecording
 from .types import RclpyTypes
 
@@ -380,37 +380,16 @@ class SimNode(Node):
         """Finalise an active recording (safe to call twice, also after rclpy shut down)."""
         if self.recording is not None:
             self.recording.close()
-            text = f'recording finalised ({self.recording.count} messages)'
-            if self.context.ok():
-                self.get_logger().info(text)
-            else:  # after Ctrl-C the node's logger can no longer reach /rosout
-                print(f'[sim_node] {text}', file=sys.stderr)
+            say(self, f'recording finalised ({self.recording.count} messages)')
             self.recording = None
 
 
+def _loop(node):
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    while rclpy.ok() and not node.done:
+        node.spin_once(executor)
+
+
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = SimNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while rclpy.ok() and not node.done:
-            node.spin_once(executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RefuelError as exc:
-        rclpy.logging.get_logger('sim_node').fatal(str(exc))
-        code = 2
-    except Exception:
-        # A SIGINT/SIGTERM that lands mid-publish shuts the context down under us; rcl then
-        # raises from publish(). That is a clean stop, anything else is a real error.
-        if rclpy.ok():
-            raise
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run_node('sim_node', SimNode, _loop, args)
