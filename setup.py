@@ -37,6 +37,7 @@ setup(
             'sim_node = refuel_ros.ros.sim_node:main',
             'recorder_node = refuel_ros.ros.recorder_node:main',
             'replay_node = refuel_ros.ros.replay_node:main',
+            'pd_controller = refuel_ros.ros.pd_controller:main',
         ],
     },
 )

@@ -1,0 +1,79 @@
+"""pd_controller: an example external attitude controller for sim_node.
+
+Run:  ros2 run refuel_ros pd_controller --ros-args -p use_sim_time:=true
+
+For every refuel/angular_velocity sample it answers on refuel/control_torque with the same
+stamp (so it also drives a sim_node in lockstep), using the latest refuel/attitude:
+
+    τ = −kp · 2 sign(q_e,w) q_e,xyz − kd · ω,     q_e = q_target* ⊗ q   (stack axes, N·m)
+
+with q and q_target rotations of stack w.r.t. eci (scalar-first inside, x y z w on topics).
+"""
+import math
+
+import rclpy
+from rclpy.node import Node
+
+from geometry_msgs.msg import QuaternionStamped, Vector3Stamped
+from rcl_interfaces.msg import ParameterDescriptor
+
+from ..messages import ANGULAR_VELOCITY, ATTITUDE, CONTROL_TORQUE
+from .lifetime import run_node
+
+
+def pd_torque(q, q_target, omega, kp, kd):
+    """τ (N·m, stack axes) for attitude q and target q_target (w, x, y, z), rate omega (rad/s)."""
+    tw, tx, ty, tz = q_target
+    w, x, y, z = q
+    # q_e = q_target* ⊗ q (Hamilton): the rotation still to undo, in stack axes
+    ew = tw * w + tx * x + ty * y + tz * z
+    ex = tw * x - tx * w - ty * z + tz * y
+    ey = tw * y + tx * z - ty * w - tz * x
+    ez = tw * z - tx * y + ty * x - tz * w
+    sign = 1.0 if ew >= 0.0 else -1.0  # the shorter way round
+    return tuple(-kp * 2.0 * sign * e - kd * wi for e, wi in zip((ex, ey, ez), omega))
+
+
+class PdController(Node):
+    """Rate damping plus attitude hold toward a fixed inertial attitude (by default the first
+    one it sees)."""
+
+    def __init__(self, **kwargs):
+        super().__init__('pd_controller', **kwargs)
+        self.declare_parameter('kp', 2.0, ParameterDescriptor(description='N·m per rad'))
+        self.declare_parameter('kd', 200.0, ParameterDescriptor(description='N·m per rad/s'))
+        self.declare_parameter('hold_initial', True, ParameterDescriptor(
+            description='hold the first attitude received (else target_xyzw)'))
+        self.declare_parameter('target_xyzw', [0.0, 0.0, 0.0, 1.0], ParameterDescriptor(
+            description='target attitude of stack w.r.t. eci, x y z w'))
+        self.target = None
+        if not self.get_parameter('hold_initial').value:
+            x, y, z, w = self.get_parameter('target_xyzw').value
+            norm = math.sqrt(x * x + y * y + z * z + w * w)
+            self.target = (w / norm, x / norm, y / norm, z / norm)
+        self.attitude = None
+        self.pub = self.create_publisher(Vector3Stamped, CONTROL_TORQUE, 10)
+        self.create_subscription(QuaternionStamped, ATTITUDE, self._on_attitude, 10)
+        self.create_subscription(Vector3Stamped, ANGULAR_VELOCITY, self._on_rate, 10)
+
+    def _on_attitude(self, msg):
+        q = msg.quaternion
+        self.attitude = (q.w, q.x, q.y, q.z)
+        if self.target is None:
+            self.target = self.attitude
+
+    def _on_rate(self, msg):
+        if self.attitude is None:
+            return
+        omega = (msg.vector.x, msg.vector.y, msg.vector.z)
+        torque = pd_torque(self.attitude, self.target, omega,
+                           self.get_parameter('kp').value, self.get_parameter('kd').value)
+        out = Vector3Stamped()
+        out.header.stamp = msg.header.stamp  # answers this step (lockstep)
+        out.header.frame_id = 'stack'
+        out.vector.x, out.vector.y, out.vector.z = torque
+        self.pub.publish(out)
+
+
+def main(args=None):
+    return run_node('pd_controller', PdController, rclpy.spin, args)

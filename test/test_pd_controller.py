@@ -1,0 +1,50 @@
+"""The example controller: quaternion-feedback law, and closing the loop with sim_node."""
+import math
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+
+from refuel_ros.ros.pd_controller import PdController, pd_torque  # noqa: E402
+from refuel_ros.ros.sim_node import SimNode  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+def test_pd_law_restores_a_small_rotation_and_damps_rate():
+    angle = 0.02
+    q = (math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2))  # 0.02 rad about z
+    tau = pd_torque(q, (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0), kp=3.0, kd=0.0)
+    assert tau == pytest.approx((0.0, 0.0, -3.0 * 2 * math.sin(angle / 2)), rel=1e-15)
+    assert pd_torque((1.0, 0, 0, 0), (1.0, 0, 0, 0), (0.1, -0.2, 0.3), 3.0, 10.0) == \
+        pytest.approx((-1.0, 2.0, -3.0))
+    # q and −q are the same attitude: the law takes the short way either way
+    assert pd_torque(tuple(-c for c in q), (1.0, 0, 0, 0), (0, 0, 0), 3.0, 0.0) == \
+        pytest.approx(tau)
+
+
+def test_controller_closes_the_loop_with_sim_node_in_lockstep(ros_context):
+    sim = SimNode(context=ros_context, parameter_overrides=[
+        Parameter('real_time_factor', value=0.0), Parameter('lockstep', value=True)])
+    controller = PdController(context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(sim)
+    executor.add_node(controller)
+    w0 = np.linalg.norm(sim.sim.omega)
+    deadline = time.monotonic() + 60
+    try:
+        while sim.steps < 1000:
+            assert time.monotonic() < deadline, 'closed loop too slow'
+            sim.spin_once(executor, max_wait=0.01)
+        assert sim.lockstep_timeouts == 0
+        assert np.linalg.norm(sim.sim.omega) < 0.3 * w0
+        assert sim.commands.controller == 'fresh'
+    finally:
+        executor.shutdown()
+        controller.destroy_node()
+        sim.destroy_node()
