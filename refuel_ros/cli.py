@@ -79,8 +79,9 @@ def summary(scenario, sim, tr, wall):
         f'omega start   {np.array2string(w0, precision=6)} rad/s (|w| {np.linalg.norm(w0):.6g})',
         f'omega end     {np.array2string(w1, precision=6)} rad/s (|w| {np.linalg.norm(w1):.6g})',
         f'I_yy          {tr.inertia[0, 1, 1]:.6g} -> {tr.inertia[-1, 1, 1]:.6g} kg m^2',
-        f'|H| drift     {np.max(np.abs(h / h[0] - 1.0)) if h[0] > 0 else 0.0:.2e} '
-        '(relative; torque-free runs conserve H)',
+        f'|H| change    {np.max(np.abs(h / h[0] - 1.0)) if h[0] > 0 else 0.0:.2e} (relative, '
+        + (f'external torques: {", ".join(scenario.environment.enabled())})'
+           if scenario.environment.enabled() else 'torque-free: conserved up to round-off)'),
     ]
     for t, reason in sim.events:
         lines.append(f'flow stopped  at t = {t:.3f} s: {reason}')

@@ -11,7 +11,8 @@ def test_simulate_default_scenario_writes_log_and_summary(tmp_path, capsys):
     assert main(['simulate', '--duration', '120', '--out', str(out)]) == 0
     text = capsys.readouterr().out
     assert 'scenario      oe_astro_nextsat' in text
-    assert '|H| drift' in text and 'transferred   1.200 kg' in text
+    assert '|H| change' in text and 'transferred   1.200 kg' in text
+    assert 'external torques: gravity_gradient, drag, srp' in text
     bag = BagReader(out)
     assert bag.counts['/refuel/attitude'] == 121
     assert bag.metadata['refuel_ros']['generator'] == 'refuel simulate'
