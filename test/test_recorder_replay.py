@@ -39,7 +39,7 @@ def test_recorder_keeps_every_message_byte_identical(ros_context, tmp_path):
     recorder = RecorderNode(context=ros_context, parameter_overrides=[
         Parameter('output', value=str(live)), Parameter('discovery_period_s', value=0.05)])
     sim = SimNode(context=ros_context, parameter_overrides=[
-        Parameter('real_time_factor', value=2.0), Parameter('record', value=str(truth))])
+        Parameter('real_time_factor', value=1.0), Parameter('record', value=str(truth))])
     sim.paused = True  # hold until the recorder has found and matched every topic
     executor.add_node(recorder)
     executor.add_node(sim)
