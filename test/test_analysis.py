@@ -4,7 +4,7 @@ import csv
 import numpy as np
 import pytest
 
-from refuel_ros.analysis.arrays import find, load_log
+from refuel_ros.analysis.arrays import find, load_log, to_dataframe
 from refuel_ros.analysis.export import export_csv
 from refuel_ros.analysis.plots import compare_figures, render, run_figures
 from refuel_ros.cli import main
@@ -111,3 +111,11 @@ def test_foxglove_layout_plots_only_topics_the_node_publishes():
     def leaves(node):
         return [node] if isinstance(node, str) else leaves(node['first']) + leaves(node['second'])
     assert sorted(leaves(layout['layout'])) == sorted(panels)
+
+
+def test_dataframe_has_a_column_per_component(runs):
+    pd = pytest.importorskip('pandas')
+    path, tr = runs['transfer']
+    frame = to_dataframe(find(load_log(path), 'refuel/transfer'))
+    assert isinstance(frame, pd.DataFrame)
+    np.testing.assert_array_equal(frame['transferred_kg'].to_numpy(), tr.transferred)

@@ -149,3 +149,32 @@ def test_sigkilled_recorder_log_is_repaired(ros_domain, tmp_path):
     from rosbags.highlevel import AnyReader
     with AnyReader([log]) as reader:
         assert sum(1 for _ in reader.messages()) == kept
+
+
+def test_replay_topic_filter_and_remap(ros_context, tmp_path):
+    from geometry_msgs.msg import Vector3Stamped
+
+    from refuel_ros.cli import main as cli
+    source = tmp_path / 'source'
+    assert cli(['simulate', 'oe_astro_nextsat', '--duration', '4', '--rate', '5',
+                '--out', str(source)]) == 0
+    replay = ReplayNode(context=ros_context, parameter_overrides=[
+        Parameter('log', value=str(source)), Parameter('rate', value=20.0),
+        Parameter('topics', value=['/refuel/angular_velocity']),
+        Parameter('remap', value=['/refuel/angular_velocity:=/other/rate'])])
+    probe = rclpy.node.Node('probe', context=ros_context)
+    got = []
+    probe.create_subscription(Vector3Stamped, '/other/rate', got.append, 100)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(replay)
+    executor.add_node(probe)
+    assert set(replay.pubs) == {'/refuel/angular_velocity'}  # the log has /clock: not asked
+    _spin_until(executor, lambda: replay.pubs['/refuel/angular_velocity']
+                .get_subscription_count() > 0)
+    _spin_until(executor, lambda: replay.done and len(got) == 21, tick=replay.tick)
+    expected = [m.vector.y for _, _, m in BagReader(source).messages(
+        ['/refuel/angular_velocity'])]
+    assert [m.vector.y for m in got] == expected
+    executor.shutdown()
+    probe.destroy_node()
+    replay.destroy_node()
