@@ -69,3 +69,14 @@ def test_duration_ends_the_run_with_status_0(ros_domain):
     proc = _start(ros_domain, '-p', 'real_time_factor:=0.0', '-p', 'duration_s:=2.0')
     out, _ = proc.communicate(timeout=60)
     assert proc.returncode == 0 and 'duration 2 s reached' in out
+
+
+@pytest.mark.parametrize('arg, text', [
+    ('duration_s:=300', 'parameter duration_s must be a float with a decimal point'),
+    ('rate_hz:=-5.0', 'parameter rate_hz'),
+])
+def test_bad_parameter_exits_2_with_a_clear_line(ros_domain, arg, text):
+    proc = _start(ros_domain, '-p', arg)
+    out, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 2, out
+    assert text in out and 'Traceback' not in out

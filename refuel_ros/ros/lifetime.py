@@ -2,6 +2,7 @@
 import sys
 
 import rclpy
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 
 from ..errors import RefuelError
@@ -34,6 +35,20 @@ def run_node(name, make_node, loop, args=None):
             node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+def declare(node, name, default, descriptor):
+    """declare_parameter, with a wrong type or range (e.g. -p duration_s:=300 for a double)
+    reported as a RefuelError naming the parameter and the fix."""
+    try:
+        return node.declare_parameter(name, default, descriptor)
+    except InvalidParameterTypeException as exc:
+        hint = ' with a decimal point, e.g. 300.0 rather than 300' \
+            if isinstance(default, float) else ''
+        raise RefuelError(f'parameter {name} must be a {type(default).__name__}{hint} '
+                          f'({exc})') from None
+    except InvalidParameterValueException as exc:
+        raise RefuelError(f'parameter {name}: {exc}') from None
 
 
 def say(node, text):

@@ -17,7 +17,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 
 from ..errors import RefuelError
 from ..log.bag import BagWriter, qos_profile
-from .lifetime import run_node, say
+from .lifetime import declare, run_node, say
 from .types import RclpyTypes
 
 DEFAULT_TOPICS = ('/clock', '/diagnostics')  # plus every topic under refuel/ (namespaced)
@@ -32,13 +32,12 @@ class RecorderNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('recorder_node', **kwargs)
-        self.declare_parameter('output', '', _descriptor('log directory to create'))
-        self.declare_parameter('topics', [''], _descriptor(
+        declare(self, 'output', '', _descriptor('log directory to create'))
+        declare(self, 'topics', [''], _descriptor(
             'topics to record; empty: every refuel/* topic, /clock and /diagnostics'))
-        self.declare_parameter('all_topics', False, _descriptor('record every topic'))
-        self.declare_parameter('discovery_period_s', 1.0,
-                               _descriptor('wall seconds between graph scans'))
-        self.declare_parameter('status_period_s', 5.0, _descriptor('status line period'))
+        declare(self, 'all_topics', False, _descriptor('record every topic'))
+        declare(self, 'discovery_period_s', 1.0, _descriptor('wall seconds between graph scans'))
+        declare(self, 'status_period_s', 5.0, _descriptor('status line period'))
         output = self.get_parameter('output').value
         if not output:
             raise RefuelError('recorder_node needs -p output:=<log directory>')

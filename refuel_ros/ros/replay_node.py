@@ -21,7 +21,7 @@ from rosgraph_msgs.msg import Clock
 from ..errors import RefuelError
 from ..log import BagReader
 from ..messages import CLOCK
-from .lifetime import run_node
+from .lifetime import declare, run_node
 from .types import RclpyTypes
 
 
@@ -46,11 +46,11 @@ class ReplayNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('replay_node', **kwargs)
-        self.declare_parameter('log', '', _descriptor('log directory or .mcap file'))
-        self.declare_parameter('rate', 1.0, _descriptor('replay speed factor (> 0)'))
-        self.declare_parameter('loop', False, _descriptor('start again at the end'))
-        self.declare_parameter('topics', [''], _descriptor('topics to replay; empty: all'))
-        self.declare_parameter('remap', [''], _descriptor('renames, each "/from:=/to"'))
+        declare(self, 'log', '', _descriptor('log directory or .mcap file'))
+        declare(self, 'rate', 1.0, _descriptor('replay speed factor (> 0)'))
+        declare(self, 'loop', False, _descriptor('start again at the end'))
+        declare(self, 'topics', [''], _descriptor('topics to replay; empty: all'))
+        declare(self, 'remap', [''], _descriptor('renames, each "/from:=/to"'))
         path = self.get_parameter('log').value
         if not path:
             raise RefuelError('replay_node needs -p log:=<log directory>')

@@ -30,7 +30,7 @@ from ..errors import RefuelError
 from ..messages import (
     CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, MessageBuilder, output_topics, stamp_ns)
 from ..scenario import DEFAULT_SCENARIO, load_scenario
-from .lifetime import run_node, say
+from .lifetime import declare, run_node, say
 from .recording import NodeRecording
 from .types import RclpyTypes
 
@@ -80,7 +80,7 @@ class SimNode(Node):
     def __init__(self, **kwargs):
         super().__init__('sim_node', **kwargs)
         for name, (default, descriptor) in PARAMETERS.items():
-            self.declare_parameter(name, default, descriptor)
+            declare(self, name, default, descriptor)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         p = {name: self.get_parameter(name).value for name in PARAMETERS}
         if self.get_parameter('use_sim_time').value:
