@@ -155,8 +155,8 @@ class BagReader:
                        for c in summary.channels.values()}
         self.offered_qos = {c.topic: yaml.safe_load(c.metadata.get('offered_qos_profiles', ''))
                             or [] for c in summary.channels.values()}
-        self.counts = {summary.channels[cid].topic: n
-                       for cid, n in summary.statistics.channel_message_counts.items()}
+        per_channel = summary.statistics.channel_message_counts
+        self.counts = {c.topic: per_channel.get(cid, 0) for cid, c in summary.channels.items()}
 
     @property
     def scenario_text(self):

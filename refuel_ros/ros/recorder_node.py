@@ -92,11 +92,30 @@ class RecorderNode(Node):
                         transient_local=q.durability == DurabilityPolicy.TRANSIENT_LOCAL,
                         depth=0) for q in offered])
         self.subscribed[name] = self.create_subscription(
-            msg_class, name, lambda data, n=name: self._write(n, data), qos, raw=True)
+            msg_class, name, lambda data, n=name: self._on_message(n, data), qos, raw=True)
         self.get_logger().info(f'recording {name} [{msgtype}]')
 
-    def _write(self, name, data):
-        self.bag.write(name, self.get_clock().now().nanoseconds, data)
+    def _on_message(self, name, data):
+        """Write one message, then drain whatever else is queued on the topic.
+
+        The executor costs far more per callback than writing a message does (task, guard
+        conditions, wait set); taking the backlog here, with the same take_message call the
+        executor makes, lets one callback record a burst.
+        """
+        now = self.get_clock().now().nanoseconds
+        self._write(name, now, data)
+        sub = self.subscribed.get(name)
+        if sub is None:
+            return
+        with sub.handle:
+            while True:
+                taken = sub.handle.take_message(sub.msg_type, True)
+                if taken is None:
+                    return
+                self._write(name, now, taken[0])
+
+    def _write(self, name, t_ns, data):
+        self.bag.write(name, t_ns, data)
         self.count += 1
         self.bytes += len(data)
 
