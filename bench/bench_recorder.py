@@ -104,7 +104,7 @@ def main():
         print('| publisher steps/s | recorded msg/s | lost | recorder CPU | bytes/msg (zstd) '
               '| raw CDR bytes/msg |')
         print('|---|---|---|---|---|---|')
-        for steps in (500, 1000, 1500, 2000):
+        for steps in (500, 1000, 2000, 3000):
             s, rate, lost, cpu, stored, raw = record_once(tmp, steps)
             print(f'| {s} | {rate:.0f} | {lost} | {cpu * 100:.0f} % | {stored:.1f} | {raw:.1f} |')
         n, p50, p99, worst = replay_timing(tmp)
