@@ -57,11 +57,6 @@ def quat_to_matrix(q):
     return np.array(quat_rows(tuple(float(c) for c in q)))
 
 
-def matrix_to_euler321(r_nb):
-    """3-2-1 angles (roll, pitch, yaw) in rad of a rotation matrix R_NB (3, 3)."""
-    return np.array(euler321_of_rows(np.asarray(r_nb, dtype=float).tolist()))
-
-
 def matrix_to_quat(r):
     """Unit quaternion (scalar first, w >= 0) of a rotation matrix R_NB (Shepperd's method)."""
     r = np.asarray(r, dtype=float)
