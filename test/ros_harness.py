@@ -2,6 +2,7 @@
 import math
 import time
 
+from geometry_msgs.msg import Vector3Stamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -79,6 +80,22 @@ class Harness:
         self.spin_until(future.done, step=False)
         return future.result()
 
+    def answering(self, pub, torque_of, on_answer=None):
+        """A scripted controller for spin_until: answers each new angular_velocity stamp once,
+        on pub, with torque_of(stamp_ns) (stack frame, same stamp); on_answer(n) after the
+        n-th answer. Returns the predicate-side callable (it returns None)."""
+        answered = set()
+
+        def answer():
+            for msg in self.received['refuel/angular_velocity']:
+                ns = stamp(msg)
+                if ns not in answered:
+                    answered.add(ns)
+                    pub.publish(vector_stamped('stack', *torque_of(ns), ns))
+                    if on_answer is not None:
+                        on_answer(len(answered))
+        return answer
+
     def diagnostics(self):
         """Key -> value of the latest /diagnostics status received."""
         if not self.received['diagnostics']:
@@ -91,6 +108,15 @@ class Harness:
         self.node.close()
         self.node.destroy_node()
         self.probe.destroy_node()
+
+
+def vector_stamped(frame, x, y, z, ns=0):
+    """A Vector3Stamped (control torque message) with frame_id frame and stamp ns."""
+    msg = Vector3Stamped()
+    msg.header.frame_id = frame
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+    msg.vector.x, msg.vector.y, msg.vector.z = x, y, z
+    return msg
 
 
 def stamp(msg):

@@ -34,7 +34,7 @@ def test_node_logs_resimulate_exactly(ros_context, tmp_path):
     from geometry_msgs.msg import Vector3Stamped
     from std_msgs.msg import Float64
 
-    from ros_harness import Harness, stamp
+    from ros_harness import Harness
 
     for lockstep in (True, False):
         log = tmp_path / f'node_{lockstep}'
@@ -43,22 +43,13 @@ def test_node_logs_resimulate_exactly(ros_context, tmp_path):
         try:
             torque = h.publisher(Vector3Stamped, 'refuel/control_torque')
             flow = h.publisher(Float64, 'refuel/flow_rate_cmd')
-            answered = set()
 
-            def drive():
-                for msg in h.received['refuel/angular_velocity']:
-                    ns = stamp(msg)
-                    if ns not in answered:
-                        answered.add(ns)
-                        out = Vector3Stamped()
-                        out.header.stamp = msg.header.stamp
-                        out.header.frame_id = 'stack'
-                        out.vector.y = 0.01 * math.cos(ns / 1e8)
-                        torque.publish(out)
-                        if len(answered) % 20 == 0:
-                            flow.publish(Float64(data=0.002 * len(answered) % 0.05))
-                return h.node.steps >= 120
-            h.spin_until(drive)
+            def command_flow(n):
+                if n % 20 == 0:
+                    flow.publish(Float64(data=0.002 * n % 0.05))
+            answer = h.answering(torque, lambda ns: (0.0, 0.01 * math.cos(ns / 1e8), 0.0),
+                                 command_flow)
+            h.spin_until(lambda: answer() or h.node.steps >= 120)
         finally:
             h.close()
         deviations, what = resimulate(log)

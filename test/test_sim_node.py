@@ -16,6 +16,7 @@ from refuel_ros.messages import TYPES, output_topics  # noqa: E402
 from refuel_ros.scenario import load_scenario  # noqa: E402
 
 from ros_harness import Harness, finite, stamp  # noqa: E402
+from ros_harness import vector_stamped as torque_msg  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -43,14 +44,6 @@ def still_scenario(tmp_path):
     path = tmp_path / 'still.yaml'
     path.write_text(yaml.safe_dump(data))
     return str(path)
-
-
-def _vector(frame, x, y, z, ns=0):
-    msg = Vector3Stamped()
-    msg.header.frame_id = frame
-    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
-    msg.vector.x, msg.vector.y, msg.vector.z = x, y, z
-    return msg
 
 
 def test_every_topic_has_documented_type_and_stamps_equal_clock(harness):
@@ -82,7 +75,7 @@ def test_constant_control_torque_changes_rate_as_inverse_inertia_predicts(harnes
     h = harness(scenario=still_scenario, real_time_factor=0.0, control_timeout_s=0.0)
     pub = h.publisher(Vector3Stamped, 'refuel/control_torque')
     h.node.paused = True
-    pub.publish(_vector('stack', 0.0, 0.5, 0.0))
+    pub.publish(torque_msg('stack', 0.0, 0.5, 0.0))
     h.spin_until(lambda: h.node.commands.controller == 'fresh', step=False)
     h.node.paused = False
     start_t, start_w = h.node.sim.t, h.node.sim.omega
@@ -116,7 +109,7 @@ def test_flow_command_moves_mass_as_the_mass_model_predicts(harness):
 def test_stale_control_torque_drops_to_zero(harness):
     h = harness(real_time_factor=0.0, control_timeout_s=0.5)
     pub = h.publisher(Vector3Stamped, 'refuel/control_torque')
-    pub.publish(_vector('stack', 1.0, 0.0, 0.0))
+    pub.publish(torque_msg('stack', 1.0, 0.0, 0.0))
     h.spin_until(lambda: h.node.commands.controller == 'fresh')
     received_at = h.node.commands.received_at
     assert h.node.sim.control_torque == (1.0, 0.0, 0.0)
@@ -126,10 +119,12 @@ def test_stale_control_torque_drops_to_zero(harness):
 
 
 @pytest.mark.parametrize('send, counter', [
-    (lambda p, f: p.publish(_vector('stack', math.nan, 0.0, 0.0)), 'rejected_non_finite_torque'),
-    (lambda p, f: p.publish(_vector('stack', 0.0, math.inf, 0.0)), 'rejected_non_finite_torque'),
-    (lambda p, f: p.publish(_vector('base_link', 1.0, 0.0, 0.0)), 'rejected_wrong_frame'),
-    (lambda p, f: p.publish(_vector('stack', 1e9, 0.0, 0.0)), 'torque_saturated'),
+    (lambda p, f: p.publish(torque_msg('stack', math.nan, 0.0, 0.0)),
+     'rejected_non_finite_torque'),
+    (lambda p, f: p.publish(torque_msg('stack', 0.0, math.inf, 0.0)),
+     'rejected_non_finite_torque'),
+    (lambda p, f: p.publish(torque_msg('base_link', 1.0, 0.0, 0.0)), 'rejected_wrong_frame'),
+    (lambda p, f: p.publish(torque_msg('stack', 1e9, 0.0, 0.0)), 'torque_saturated'),
     (lambda p, f: f.publish(Float64(data=math.nan)), 'rejected_non_finite_flow'),
     (lambda p, f: f.publish(Float64(data=1e6)), 'flow_clamped'),
 ])
@@ -163,17 +158,8 @@ def test_full_receiver_stops_flow_and_diagnostics_say_so(harness, tmp_path):
 def _lockstep_run(h, steps=50):
     """A scripted controller: answer step k with a torque that depends on k."""
     pub = h.publisher(Vector3Stamped, 'refuel/control_torque')
-    answered = set()
-
-    def answer():
-        for msg in h.received['refuel/angular_velocity']:
-            ns = stamp(msg)
-            if ns not in answered:
-                answered.add(ns)
-                k = ns / 1e7
-                pub.publish(_vector('stack', 0.01 * math.sin(k), 0.02, -0.005 * k, ns))
-        return h.node.steps >= steps
-    h.spin_until(answer)
+    answer = h.answering(pub, lambda ns: (0.01 * math.sin(ns / 1e7), 0.02, -0.005 * ns / 1e7))
+    h.spin_until(lambda: answer() or h.node.steps >= steps)
     return [(stamp(m), m.vector.x, m.vector.y, m.vector.z)
             for m in h.received['refuel/angular_velocity']][:steps]
 
@@ -198,7 +184,7 @@ def test_lockstep_holds_until_first_answer_then_does_not_deadlock(harness):
         h.node.spin_once(h.executor, max_wait=0.01)
     assert h.node.steps == 0  # no controller yet: held at the first step
     pub = h.publisher(Vector3Stamped, 'refuel/control_torque')
-    pub.publish(_vector('stack', 0.0, 0.0, 0.0, 0))
+    pub.publish(torque_msg('stack', 0.0, 0.0, 0.0, 0))
     h.spin_until(lambda: h.node.steps >= 5)  # the controller then goes silent
     assert h.node.lockstep_timeouts >= 4
     assert h.node.sim.t == pytest.approx(0.01 * h.node.steps, abs=1e-12)

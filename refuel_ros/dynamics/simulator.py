@@ -285,11 +285,11 @@ class Simulator:
         """The current state and every derived output (a Sample)."""
         return self._sample(self.t, self._state, self.flow_rate, self.control_torque)
 
-    def trajectory(self, t, states, rates_, controls):
+    def trajectory(self, t, states, flows, controls):
         """Trajectory of sampled times (N,), states (N, 8|14), applied flows (N,), torques."""
         return Trajectory.from_samples([
             self._sample(float(ti), tuple(float(c) for c in y), float(r), tuple(u))
-            for ti, y, r, u in zip(t, states, rates_, controls)])
+            for ti, y, r, u in zip(t, states, flows, controls)])
 
     def _sample(self, t, state, rate, control):
         """Outputs for one state; plain floats throughout (see rotation.py for why)."""

@@ -104,7 +104,8 @@ class SimNode(Node):
         self.torque_sources = tuple(first.torques)
         self._last_spin = 0.0
         tr = self.scenario.transfer
-        self.builder = MessageBuilder(RclpyTypes(), self.scenario.tank_index(tr.source),
+        self.types = RclpyTypes()
+        self.builder = MessageBuilder(self.types, self.scenario.tank_index(tr.source),
                                       self.scenario.tank_index(tr.target), self.torque_sources)
         self._create_interfaces(p)
         self.recording = None
@@ -131,11 +132,10 @@ class SimNode(Node):
         state_qos = QoSProfile(depth=10, reliability=reliability)
         clock_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                                history=HistoryPolicy.KEEP_LAST)
-        types = RclpyTypes()
         self.pubs = {}
         for topic, msgtype in output_topics(self.torque_sources).items():
             qos = clock_qos if topic == CLOCK else state_qos
-            self.pubs[topic] = self.create_publisher(types[msgtype], topic, qos)
+            self.pubs[topic] = self.create_publisher(self.types[msgtype], topic, qos)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(Vector3Stamped, CONTROL_TORQUE, self._on_control_torque, 10)
         self.create_subscription(Float64, FLOW_RATE_CMD, self._on_flow_rate, 10)
