@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .dynamics.stack import mass_model, transfer_bounds
 from .errors import ScenarioError
 from .resources import config_path
 
@@ -458,7 +459,6 @@ def _thrusters(top, bodies, environment):
 
 def _check_inertia(scenario, source):
     """Reject mass distributions whose inertia about the COM is singular at any fill."""
-    from .dynamics.stack import mass_model, transfer_bounds  # late: dynamics imports us
     model = mass_model(scenario)
     low, high = transfer_bounds(scenario)
     fuel0 = np.array([t.fuel for t in scenario.tanks])
