@@ -17,6 +17,22 @@ CONTROL_FRAMES = ('stack', 'stack_com')
 REJECTIONS = ('wrong_frame', 'non_finite_torque', 'non_finite_flow', 'lockstep_stamp_mismatch')
 
 
+def saturate(values, limit):
+    """values scaled to Euclidean norm ``limit`` if longer (the same tuple if not).
+
+    Scaled by the largest component first, so that no square overflows (1e308² is inf, and
+    inf/inf gave NaN) or underflows: exact in direction for any finite input.
+    """
+    big = max(abs(v) for v in values)
+    if big == 0.0:
+        return values
+    unit = tuple(v / big for v in values)  # largest component is ±1: no overflow below
+    length = math.sqrt(sum(u * u for u in unit))  # in [1, sqrt(3)]
+    if length <= limit / big:  # |values| = big * length <= limit, compared without overflow
+        return values
+    return tuple(u * (limit / length) for u in unit)
+
+
 class Commands:
     """Input state of one run: the rules above applied to ``sim``."""
 
@@ -50,11 +66,10 @@ class Commands:
                                     'lockstep: torque stamped for another step ignored')
             self.awaiting = None
             self.answered = True
-        norm = math.sqrt(sum(v * v for v in values))
-        if norm > self.max_torque:
+        limited = saturate(values, self.max_torque)
+        if limited is not values:
             self.adjusted['torque_saturated'] += 1
-            values = tuple(v * self.max_torque / norm for v in values)
-        self.sim.set_control_torque(values)
+        self.sim.set_control_torque(limited)
         self.received_at = self.sim.t
         self.controller = 'fresh'
         return None
