@@ -1,40 +1,89 @@
 """What every refuel_ros node's main() does around its loop (ros2/examples style)."""
+import functools
+import signal
 import sys
+import traceback
 
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 
 from ..errors import RefuelError
 
 
+class Signals:
+    """SIGINT/SIGTERM as a flag the main loop polls, instead of rclpy's handlers.
+
+    rclpy's handlers shut the context down from a thread of their own, concurrently with
+    whatever the main thread is doing in rcl (a publish, a serialisation): that race crashed
+    the node with SIGSEGV (about 1 in 27 Ctrl-C's), and a second signal raised
+    KeyboardInterrupt in the middle of finalising a log. Here a signal only sets a flag; the
+    loop returns, and the main thread finalises, destroys and shuts down alone. A signal
+    during finalising is counted, not raised: the log is always finished.
+    """
+
+    def __init__(self):
+        self.count = 0
+        self.finalising = False
+
+    def install(self):
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._on_signal)
+        return self
+
+    def _on_signal(self, signum, frame):
+        self.count += 1
+        if self.finalising:
+            print(f'{signal.Signals(signum).name} while finalising: finishing the log first',
+                  file=sys.stderr, flush=True)
+
+    def __call__(self):
+        """True once a stop was asked for."""
+        return self.count > 0
+
+
 def run_node(name, make_node, loop, args=None):
-    """rclpy.init, build the node, run loop(node) until it returns or a signal stops it, then
-    close() (if the node has one), destroy and shut down. Returns the exit status: 0, or 2 for
-    a RefuelError (one fatal line, no traceback)."""
-    rclpy.init(args=args)
+    """rclpy.init, build the node, run loop(node, stopping) until it returns or stopping()
+    turns true (a signal), then close() (if the node has one), destroy and shut down.
+
+    Returns the exit status: 0; 2 for a RefuelError (one fatal line, no traceback); 130 when
+    a second signal came while finalising (the log is finished all the same)."""
+    signals = Signals().install()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     code = 0
     try:
         node = make_node()
-        loop(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        loop(node, signals)
     except RefuelError as exc:
         rclpy.logging.get_logger(name).fatal(str(exc))
         code = 2
-    except Exception:
-        # A SIGINT/SIGTERM that lands mid-publish shuts the context down under us; rcl then
-        # raises from publish(). That is a clean stop, anything else is a real error.
-        if rclpy.ok():
-            raise
+    except Exception as exc:  # noqa: BLE001 - a bug: one line (traceback at debug level)
+        logger = rclpy.logging.get_logger(name)
+        logger.fatal(f'internal error, please report: {type(exc).__name__}: {exc}')
+        logger.debug(traceback.format_exc())
+        code = 1
     finally:
+        signals.finalising = True
         if node is not None:
             if hasattr(node, 'close'):
                 node.close()
             node.destroy_node()
         rclpy.try_shutdown()
+    if signals.count > 1:
+        print(f'[{name}] stopped by a second signal while finalising; the log was finished',
+              file=sys.stderr)
+        code = code or 130
     return code
+
+
+def spin(node, stopping, period=0.1):
+    """rclpy.spin that returns when stopping() is true (checked at least every period s)."""
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    while not stopping():
+        executor.spin_once(timeout_sec=period)
 
 
 def declare(node, name, default, descriptor):
@@ -57,3 +106,34 @@ def say(node, text):
         node.get_logger().info(text)
     else:
         print(f'[{node.get_name()}] {text}', file=sys.stderr)
+
+
+class CallbackGuard:
+    """Wraps callbacks so that no exception leaves one: an unexpected error is logged
+    (throttled), counted for /diagnostics and survived. A service answers success=False."""
+
+    def __init__(self, node):
+        self.node = node
+        self.count = 0
+        self.last = ''
+
+    def __call__(self, callback):
+        @functools.wraps(callback)
+        def guarded(*args):
+            try:
+                return callback(*args)
+            except Exception as exc:  # noqa: BLE001 - the point: nothing escapes a callback
+                return self._survive(callback.__name__, exc, args)
+        return guarded
+
+    def _survive(self, name, exc, args):
+        self.count += 1
+        self.last = f'{name}: {type(exc).__name__}: {exc}'[:200]
+        self.node.get_logger().error(
+            f'unexpected error in {name}, survived (counted on /diagnostics): {self.last}',
+            throttle_duration_sec=2.0)
+        response = args[-1] if args else None
+        if hasattr(response, 'success') and hasattr(response, 'message'):
+            response.success, response.message = False, f'internal error: {self.last}'
+            return response
+        return None

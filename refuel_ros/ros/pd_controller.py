@@ -11,14 +11,13 @@ with q and q_target rotations of stack w.r.t. eci (scalar-first inside, x y z w 
 """
 import math
 
-import rclpy
 from rclpy.node import Node
 
 from geometry_msgs.msg import QuaternionStamped, Vector3Stamped
 from rcl_interfaces.msg import ParameterDescriptor
 
 from ..messages import ANGULAR_VELOCITY, ATTITUDE, CONTROL_TORQUE
-from .lifetime import run_node
+from .lifetime import run_node, spin
 
 
 def pd_torque(q, q_target, omega, kp, kd):
@@ -76,4 +75,4 @@ class PdController(Node):
 
 
 def main(args=None):
-    return run_node('pd_controller', PdController, rclpy.spin, args)
+    return run_node('pd_controller', PdController, spin, args)

@@ -9,7 +9,6 @@ appear later are recorded too. Log time is the recorder's clock at reception (wa
 time with use_sim_time:=true), as rosbag2 does. SIGINT/SIGTERM finalise the log; after a
 SIGKILL, ``refuel log repair`` rebuilds it from the chunks already on disk.
 """
-import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
@@ -17,7 +16,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 
 from ..errors import RefuelError
 from ..log.bag import BagWriter, qos_profile
-from .lifetime import declare, run_node, say
+from .lifetime import declare, run_node, say, spin
 from .types import RclpyTypes
 
 DEFAULT_TOPICS = ('/clock', '/diagnostics')  # plus every topic under refuel/ (namespaced)
@@ -132,4 +131,4 @@ class RecorderNode(Node):
 
 
 def main(args=None):
-    return run_node('recorder_node', RecorderNode, rclpy.spin, args)
+    return run_node('recorder_node', RecorderNode, spin, args)

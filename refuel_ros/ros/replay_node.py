@@ -10,7 +10,6 @@ times, so use_sim_time consumers follow the replay. Pacing is on the steady cloc
 """
 import time
 
-import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -117,10 +116,10 @@ class ReplayNode(Node):
         return 0.1
 
 
-def _loop(node):
+def _loop(node, stopping):
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    while rclpy.ok() and not node.done:
+    while not stopping() and not node.done:
         executor.spin_once(timeout_sec=min(node.tick(), 0.05))
 
 
