@@ -1,6 +1,8 @@
 # sim_node parameters (defaults). Use: sim_node --ros-args --params-file config/sim_node.yaml
 sim_node:
   ros__parameters:
+    allow_live_limits: false        # true: max_control_torque may be set after start
+    name_check_s: 0.5               # wall s to look for a node of the same name first; 0 = skip
     scenario: oe_astro_nextsat      # built-in name or path to a scenario .yaml
     rate_hz: 100.0                  # integration and output steps per sim second
     real_time_factor: 1.0           # sim s per wall s; 0 = as fast as possible

@@ -11,3 +11,7 @@ class ScenarioError(RefuelError):
 
 class InputError(RefuelError):
     """A rejected simulator input (non-finite torque, unknown tank, ...)."""
+
+
+class LogWriteError(RefuelError):
+    """A log could not be written (disk full, file size limit, I/O error): it stops there."""

@@ -28,6 +28,7 @@ class Harness:
         for topic, msgtype in output_topics(sources).items():
             self._listen(topic, types[msgtype])
         self._listen('/diagnostics', types['diagnostic_msgs/msg/DiagnosticArray'])
+        params.setdefault('name_check_s', 0.0)  # each test has a domain of its own
         overrides = [Parameter(k, value=v) for k, v in params.items()]
         self.node = SimNode(context=context, parameter_overrides=overrides,
                             cli_args=args)

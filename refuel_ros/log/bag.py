@@ -5,13 +5,14 @@ The MCAP file has profile ``ros2``, ``ros2msg`` schemas, ``cdr`` messages, chann
 and a ``refuel_ros`` metadata record holding the scenario YAML, so a log re-simulates alone.
 Timestamps: log_time = publish_time = the message's sim time in ns (DESIGN.md §4).
 """
+from contextlib import contextmanager
 from pathlib import Path
 
 import yaml
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
-from ..errors import RefuelError
+from ..errors import LogWriteError, RefuelError
 from . import types
 
 _INFINITE = {'sec': 9223372036, 'nsec': 854775807}
@@ -34,21 +35,28 @@ class BagWriter:
 
     def __init__(self, path, run_metadata=None, chunk_size=1 << 20, file_name=None):
         self.path = Path(path)
-        if file_name is None:
-            if self.path.exists():
-                raise RefuelError(f'{self.path}: already exists; choose a new log directory')
-            self.path.mkdir(parents=True)
         self.file_name = file_name or f'{self.path.name}_0.mcap'
-        self._file = open(self.path / self.file_name, 'wb')
+        self.failed = None  # the error that stopped writing, if one did
+        try:
+            if file_name is None:
+                if self.path.exists() or self.path.is_symlink():
+                    raise RefuelError(f'{self.path}: already exists; choose a new log '
+                                      'directory')
+                self.path.mkdir(parents=True)
+            self._file = open(self.path / self.file_name, 'wb')
+        except OSError as exc:
+            raise RefuelError(f'{self.path}: cannot create a log here: '
+                              f'{exc.strerror or exc}') from None
         self._mcap = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
-        self._mcap.start(profile='ros2', library='refuel_ros')
         self._topics = {}  # name -> dict(channel, type, qos, hash, count)
         self._schemas = {}
         self._first = None
         self._last = None
         self._run_metadata = dict(run_metadata or {})
-        if self._run_metadata:  # written first, so that it survives a crash (refuel log repair)
-            self._mcap.add_metadata(RUN_METADATA, self._run_metadata)
+        with self._io():
+            self._mcap.start(profile='ros2', library='refuel_ros')
+            if self._run_metadata:  # written first: it survives a crash (refuel log repair)
+                self._mcap.add_metadata(RUN_METADATA, self._run_metadata)
 
     def add_topic(self, name, msgtype, qos=None, type_hash=None, schema=None):
         """Register a topic (absolute name) of msgtype; qos is a list of qos_profile() dicts."""
@@ -56,41 +64,64 @@ class BagWriter:
             return
         if msgtype not in self._schemas:
             text = schema if schema is not None else types.schema_text(msgtype)
-            self._schemas[msgtype] = self._mcap.register_schema(
-                name=msgtype, encoding='ros2msg', data=text.encode())
+            with self._io():
+                self._schemas[msgtype] = self._mcap.register_schema(
+                    name=msgtype, encoding='ros2msg', data=text.encode())
         qos = qos if qos is not None else [qos_profile()]
         type_hash = type_hash or types.type_hash(msgtype)
-        channel = self._mcap.register_channel(
-            topic=name, message_encoding='cdr', schema_id=self._schemas[msgtype],
-            metadata={'offered_qos_profiles': yaml.safe_dump(qos, sort_keys=False),
-                      'topic_type_hash': type_hash})
+        with self._io():
+            channel = self._mcap.register_channel(
+                topic=name, message_encoding='cdr', schema_id=self._schemas[msgtype],
+                metadata={'offered_qos_profiles': yaml.safe_dump(qos, sort_keys=False),
+                          'topic_type_hash': type_hash})
         self._topics[name] = {'channel': channel, 'type': msgtype, 'qos': qos,
                               'hash': type_hash, 'count': 0}
 
     def write(self, name, t_ns, data, sequence=0):
         """Append CDR bytes of a registered topic at time t_ns."""
         topic = self._topics[name]
-        self._mcap.add_message(channel_id=topic['channel'], log_time=t_ns, publish_time=t_ns,
-                               sequence=sequence, data=data)
+        with self._io():
+            self._mcap.add_message(channel_id=topic['channel'], log_time=t_ns,
+                                   publish_time=t_ns, sequence=sequence, data=data)
         topic['count'] += 1
         self._first = t_ns if self._first is None else min(self._first, t_ns)
         self._last = t_ns if self._last is None else max(self._last, t_ns)
 
     def flush(self):
         """Push completed chunks to the operating system (a crash then keeps them)."""
-        self._file.flush()
+        with self._io():
+            self._file.flush()
 
     def close(self):
         """Finish the MCAP file (summary, statistics) and write metadata.yaml."""
         if self._file.closed:
             return
         info = self._bag_metadata()
-        self._mcap.add_metadata('rosbag2', {'serialized_metadata': yaml.safe_dump(
-            {'rosbag2_bagfile_information': info}, sort_keys=False)})
-        self._mcap.finish()
-        self._file.close()
-        with open(self.path / 'metadata.yaml', 'w', encoding='utf-8') as f:
-            yaml.safe_dump({'rosbag2_bagfile_information': info}, f, sort_keys=False)
+        with self._io():
+            self._mcap.add_metadata('rosbag2', {'serialized_metadata': yaml.safe_dump(
+                {'rosbag2_bagfile_information': info}, sort_keys=False)})
+            self._mcap.finish()
+            self._file.close()
+            with open(self.path / 'metadata.yaml', 'w', encoding='utf-8') as f:
+                yaml.safe_dump({'rosbag2_bagfile_information': info}, f, sort_keys=False)
+
+    @contextmanager
+    def _io(self):
+        """OSError (disk full, file size limit) -> LogWriteError; the file is then abandoned
+        as it is on disk, which `refuel log repair` reads up to the last whole chunk."""
+        if self.failed is not None:
+            raise LogWriteError(self.failed)
+        try:
+            yield
+        except OSError as exc:
+            self.failed = (f'{self.path / self.file_name}: writing failed: '
+                           f'{exc.strerror or exc}; the log ends there (refuel log repair '
+                           f'{self.path} recovers what is on disk)')
+            try:
+                self._file.close()
+            except OSError:
+                pass  # its buffer cannot be written either; the fd is closed all the same
+            raise LogWriteError(self.failed) from None
 
     def __enter__(self):
         return self

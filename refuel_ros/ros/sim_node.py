@@ -8,11 +8,12 @@ never on sim time, so it must not be given use_sim_time. The integration loop ru
 thread and spins the executor between steps (ROS2.md §2.4): this keeps a lockstep wait from
 blocking the subscription that ends it.
 """
+import copy
 import math
 import time
 
-import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -26,11 +27,11 @@ from std_srvs.srv import SetBool, Trigger
 
 from ..commands import Commands, REJECTIONS
 from ..dynamics import Simulator
-from ..errors import RefuelError
+from ..errors import LogWriteError, RefuelError
 from ..messages import (
     CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, MessageBuilder, output_topics, stamp_ns)
 from ..scenario import DEFAULT_SCENARIO, load_scenario
-from .lifetime import declare, run_node, say
+from .lifetime import CallbackGuard, declare, run_node, say
 from .recording import NodeRecording
 from .types import RclpyTypes
 
@@ -44,8 +45,17 @@ def _float_range(low, high, description, read_only=False):
                                    from_value=low, to_value=high, step=0.0)])
 
 
+LIVE_LIMITS = ('max_control_torque',)  # read-only after start unless allow_live_limits
+DESCRIPTION_CHARS = 160  # a scenario description is cut to this in the start-up line
+
 PARAMETERS = {
-    # name: (default, descriptor)
+    # name: (default, descriptor); allow_live_limits first: the limits' descriptors need it
+    'allow_live_limits': (False, ParameterDescriptor(
+        description='let max_control_torque be changed after start (by anyone on the domain)',
+        read_only=True)),
+    'name_check_s': (0.5, _float_range(0.0, 60.0, 'wall seconds to look for another node '
+                                       'of this name before starting (0: no check)',
+                                       read_only=True)),
     'scenario': (DEFAULT_SCENARIO, ParameterDescriptor(
         description='built-in scenario name or path to a scenario .yaml', read_only=True)),
     'rate_hz': (100.0, _float_range(0.1, 10000.0, 'integration and output steps per sim '
@@ -79,7 +89,11 @@ class SimNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('sim_node', **kwargs)
+        self.guard = CallbackGuard(self)
         for name, (default, descriptor) in PARAMETERS.items():
+            if name in LIVE_LIMITS:
+                descriptor = copy.deepcopy(descriptor)
+                descriptor.read_only = not self.get_parameter('allow_live_limits').value
             declare(self, name, default, descriptor)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         p = {name: self.get_parameter(name).value for name in PARAMETERS}
@@ -87,6 +101,7 @@ class SimNode(Node):
             raise RefuelError('sim_node produces sim time; do not set use_sim_time on it')
         if p['state_reliability'] not in ('reliable', 'best_effort'):
             raise RefuelError('state_reliability must be reliable or best_effort')
+        refuse_twin(self, p['name_check_s'])
 
         self.scenario = load_scenario(p['scenario'])
         self.sim = Simulator(self.scenario)
@@ -109,6 +124,7 @@ class SimNode(Node):
                                       self.scenario.tank_index(tr.target), self.torque_sources)
         self._create_interfaces(p)
         self.recording = None
+        self.recording_error = None
         if p['record']:
             self.recording = NodeRecording(
                 p['record'], self.scenario, rate_hz=p['rate_hz'], lockstep=self.lockstep,
@@ -119,7 +135,7 @@ class SimNode(Node):
         self._reset_run_state()
         self._publish(first)
         self.get_logger().info(
-            f'scenario {self.scenario.name}: {self.scenario.description}; '
+            f'scenario {self.scenario.name}: {_shorten(self.scenario.description)}; '
             f'{p["rate_hz"]:g} Hz, real_time_factor {self.rtf:g}'
             + (', lockstep' if self.lockstep else '')
             + (f', recording to {p["record"]}' if self.recording else ''))
@@ -137,14 +153,22 @@ class SimNode(Node):
             qos = clock_qos if topic == CLOCK else state_qos
             self.pubs[topic] = self.create_publisher(self.types[msgtype], topic, qos)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(Vector3Stamped, CONTROL_TORQUE, self._on_control_torque, 10)
-        self.create_subscription(Float64, FLOW_RATE_CMD, self._on_flow_rate, 10)
-        self.create_service(Trigger, 'refuel/reset', self._on_reset)
-        self.create_service(SetBool, 'refuel/pause', self._on_pause)
-        self.create_service(Trigger, 'refuel/step', self._on_step)
-        self.create_timer(1.0, self._publish_diagnostics, clock=self.steady)
+        self.input_events = {'incompatible_qos': 0, 'messages_lost': 0}
+        events = SubscriptionEventCallbacks(
+            incompatible_qos=self.guard(self._on_incompatible_qos),
+            message_lost=self.guard(self._on_message_lost))
+        self.create_subscription(Vector3Stamped, CONTROL_TORQUE,
+                                 self.guard(self._on_control_torque), 10,
+                                 event_callbacks=events)
+        self.create_subscription(Float64, FLOW_RATE_CMD, self.guard(self._on_flow_rate), 10,
+                                 event_callbacks=events)
+        self.create_service(Trigger, 'refuel/reset', self.guard(self._on_reset))
+        self.create_service(SetBool, 'refuel/pause', self.guard(self._on_pause))
+        self.create_service(Trigger, 'refuel/step', self.guard(self._on_step))
+        self.create_timer(1.0, self.guard(self._publish_diagnostics), clock=self.steady)
         if p['status_period_s'] > 0.0:
-            self.create_timer(p['status_period_s'], self._log_status, clock=self.steady)
+            self.create_timer(p['status_period_s'], self.guard(self._log_status),
+                              clock=self.steady)
 
     def _register_recording(self):
         for topic, msgtype in output_topics(self.torque_sources).items():
@@ -158,6 +182,11 @@ class SimNode(Node):
         return self.resolve_topic_name(topic)
 
     def _on_set_parameters(self, params):
+        for param in params:
+            if param.name == 'use_sim_time' and param.value:
+                return SetParametersResult(
+                    successful=False, reason='sim_node produces sim time (/clock); it paces '
+                    'itself on the steady clock and cannot use it')
         for param in params:
             if param.name == 'real_time_factor':
                 self.rtf = param.value
@@ -183,6 +212,16 @@ class SimNode(Node):
     def _on_flow_rate(self, msg):
         self._record_input(FLOW_RATE_CMD, msg)
         self._warn(self.commands.flow(msg.data))
+
+    def _on_incompatible_qos(self, info):
+        self.input_events['incompatible_qos'] += 1
+        self.get_logger().warning(
+            'a publisher to one of our inputs offers QoS we cannot match (e.g. best_effort '
+            'against our reliable subscription): it is not heard. Publish reliable.',
+            throttle_duration_sec=5.0)
+
+    def _on_message_lost(self, info):
+        self.input_events['messages_lost'] += info.total_count_change
 
     def _warn(self, text):
         if text:
@@ -213,8 +252,18 @@ class SimNode(Node):
         return response
 
     def _record_input(self, topic, msg):
-        if self.recording is not None:
-            self.recording.write(self._resolve(topic), stamp_ns(self.sim.t), msg)
+        self._record(self._resolve(topic), stamp_ns(self.sim.t), msg)
+
+    def _record(self, name, t_ns, msg):
+        """Write to the recording; a write error (disk full) ends the recording, not the run."""
+        if self.recording is None:
+            return
+        try:
+            self.recording.write(name, t_ns, msg)
+        except LogWriteError as exc:
+            self.recording_error = str(exc)
+            self.recording = None
+            self.get_logger().error(f'recording stopped, simulation goes on: {exc}')
 
     # ----------------------------------------------------------------------------- the step
 
@@ -303,10 +352,9 @@ class SimNode(Node):
         mid-publish (rcl then raises) never leaves a step half-recorded."""
         out = [(CLOCK, self.builder.clock(sample.t))] if self.publish_clock else []
         out += self.builder.messages(sample)
-        if self.recording is not None:
-            ns = stamp_ns(sample.t)
-            for topic, msg in out:
-                self.recording.write(self.pubs[topic].topic_name, ns, msg)
+        ns = stamp_ns(sample.t)
+        for topic, msg in out:
+            self._record(self.pubs[topic].topic_name, ns, msg)
         for topic, msg in out:
             self.pubs[topic].publish(msg)
 
@@ -327,11 +375,19 @@ class SimNode(Node):
             ('lockstep timeouts', self.lockstep_timeouts > 0),
             ('rejected inputs', sum(self.commands.rejected.values()) > 0),
             (f'flow stopped: {stop}', stop is not None),
-            ('late steps', self.late_steps > 0)) if on]
+            ('late steps', self.late_steps > 0),
+            ('an input publisher has incompatible QoS', self.input_events['incompatible_qos']),
+            ('callback errors', self.guard.count > 0),
+            ('recording stopped', self.recording_error is not None)) if on]
+        twins = count_same_name(self)
+        error = [f'{twins} nodes named {self.get_fully_qualified_name()} on this domain']\
+            if twins > 1 else []
+        level = DiagnosticStatus.ERROR if error else (
+            DiagnosticStatus.WARN if warn else DiagnosticStatus.OK)
         status = DiagnosticStatus(
-            level=DiagnosticStatus.WARN if warn else DiagnosticStatus.OK,
+            level=level,
             name='refuel_ros: sim_node', hardware_id=self.scenario.name,
-            message=', '.join(warn) if warn else 'running')
+            message=', '.join(error + warn) if error or warn else 'running')
         fuel = self.sim.fuel
         values = {
             'sim_time_s': f'{self.sim.t:.6f}', 'steps': self.steps,
@@ -346,6 +402,10 @@ class SimNode(Node):
         for reason in REJECTIONS:
             values[f'rejected_{reason}'] = self.commands.rejected[reason]
         values.update(self.commands.adjusted)
+        values.update(self.input_events)
+        values['callback_errors'] = self.guard.count
+        values['last_callback_error'] = self.guard.last
+        values['recording_error'] = self.recording_error or ''
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
         ns = stamp_ns(self.sim.t)
@@ -379,15 +439,44 @@ class SimNode(Node):
     def close(self):
         """Finalise an active recording (safe to call twice, also after rclpy shut down)."""
         if self.recording is not None:
-            self.recording.close()
-            say(self, f'recording finalised ({self.recording.count} messages)')
-            self.recording = None
+            recording, self.recording = self.recording, None
+            try:
+                recording.close()
+                say(self, f'recording finalised ({recording.count} messages)')
+            except LogWriteError as exc:
+                say(self, f'recording could not be finalised: {exc}')
 
 
-def _loop(node):
+def count_same_name(node):
+    """How many nodes on the graph have this node's fully qualified name (itself included)."""
+    me = node.get_fully_qualified_name()
+    return sum(1 for n in node.get_fully_qualified_node_names() if n == me)
+
+
+def refuse_twin(node, seconds):
+    """Look for another node of this name for up to seconds (discovery runs meanwhile);
+    two would interleave their outputs and both obey one reset or SetParameters call."""
+    deadline = time.monotonic() + seconds
+    while True:
+        if count_same_name(node) > 1:
+            raise RefuelError(
+                f'another node named {node.get_fully_qualified_name()} is already running on '
+                'this ROS domain; give this one its own namespace (--ros-args -r __ns:=/stack2)'
+                ' or name (-r __node:=sim2)')
+        if time.monotonic() >= deadline:
+            return
+        time.sleep(0.02)  # discovery runs in the middleware's threads; poll the graph
+
+
+def _shorten(text):
+    text = ' '.join(text.split())
+    return text if len(text) <= DESCRIPTION_CHARS else text[:DESCRIPTION_CHARS - 1] + '…'
+
+
+def _loop(node, stopping):
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    while rclpy.ok() and not node.done:
+    while not stopping() and not node.done:
         node.spin_once(executor)
 
 
