@@ -1,6 +1,7 @@
 """The ``refuel`` command: list scenarios, simulate offline into a log, inspect logs."""
 import argparse
 import math
+import os
 import sys
 import time
 
@@ -99,6 +100,8 @@ def cmd_simulate(args):
     from .dynamics import Simulator
     from .scenario import load_scenario
     scenario = load_scenario(args.scenario)
+    if args.out and os.path.lexists(args.out):  # before the run, not after it
+        raise RefuelError(f'{args.out}: already exists; choose a new log directory')
     duration = args.duration if args.duration is not None else default_duration(scenario)
     if not duration > 0.0 or not args.rate > 0.0:
         raise RefuelError('--duration and --rate must be positive')

@@ -15,3 +15,7 @@ class InputError(RefuelError):
 
 class LogWriteError(RefuelError):
     """A log could not be written (disk full, file size limit, I/O error): it stops there."""
+
+
+class SimulationError(RefuelError):
+    """The state left floating point (NaN or inf): the run stops there, nothing is written."""

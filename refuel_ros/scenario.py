@@ -6,7 +6,9 @@ non-finite or out-of-range numbers, inconsistent tanks and singular inertia are 
 keys ending in ``_deg`` and are stored here in radians.
 """
 import math
+import os
 import re
+import stat
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -25,6 +27,20 @@ R_EARTH = 6378.137e3  # m; altitude is measured above this sphere
 SHAPES = ('box', 'cylinder', 'point')
 TANK_MODELS = ('point', 'sphere', 'uniform')
 AXES = {'x': 0, 'y': 1, 'z': 2}
+
+# Sane physical ranges: anything outside is a typo or an attack, and past them the integrator
+# leaves floating point (1e308 kg ran to NaN). The largest real cases sit far inside.
+MASS_RANGE = (1e-3, 1e7)  # kg, one body or tank (the Saturn V stack was 2.9e6 kg)
+LENGTH_MAX = 1e3  # m, any coordinate or dimension of a docked stack
+SIZE_MIN = 1e-3  # m, smallest box edge, cylinder radius or length, sphere radius
+RATE_MAX = 20.0  # rad/s per axis of the initial angular velocity (about 190 rpm)
+FLOW_MAX = 1e4  # kg/s (a Saturn V F-1 engine burned 2.6e3 kg/s)
+THRUST_MAX = 1e7  # N
+TIME_MAX = 1e9  # s, thruster schedule times (31 years)
+# Loading: a scenario is a small hand-written file.
+FILE_MAX_BYTES = 256 << 10  # the mission files are 3 kB; PyYAML parses about 100 kB/s
+NODES_MAX = 100_000  # YAML nodes after alias expansion (a "billion laughs" file has 1e9)
+SHOW_CHARS = 60  # of a bad value quoted in an error message
 
 
 @dataclass(frozen=True)
@@ -195,8 +211,11 @@ class _Section:
         if value is default and default is not _REQUIRED:
             return value
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            self.fail(f'must be a number{unit and " in " + unit}, got {value!r}', key)
-        value = float(value)
+            self.fail(f'must be a number{unit and " in " + unit}, got {_show(value)}', key)
+        try:
+            value = float(value)
+        except OverflowError:
+            self.fail(f'is too large for a number ({len(str(abs(value)))} digits)', key)
         if not math.isfinite(value):
             self.fail(f'must be finite, got {value}', key)
         if value < low or (low_open and value <= low) or value > high:
@@ -205,29 +224,29 @@ class _Section:
             self.fail(f'must be {rng}{unit and " " + unit}, got {value:g}', key)
         return value
 
-    def vector(self, key, default=_REQUIRED, unit='m'):
+    def vector(self, key, default=_REQUIRED, unit='m', high=LENGTH_MAX):
         value = self.raw(key, default)
         if value is default and default is not _REQUIRED:
             return value
         if not isinstance(value, (list, tuple)) or len(value) != 3:
-            self.fail(f'must be a list of 3 numbers ({unit}), got {value!r}', key)
+            self.fail(f'must be a list of 3 numbers ({unit}), got {_show(value)}', key)
         inner = _Section({i: v for i, v in enumerate(value)}, self.where(key), self.source)
-        return tuple(inner.number(i, unit=unit) for i in range(3))
+        return tuple(inner.number(i, unit=unit, low=-high, high=high) for i in range(3))
 
     def string(self, key, default=_REQUIRED, choices=None):
         value = self.raw(key, default)
         if value is default and default is not _REQUIRED:
             return value
         if not isinstance(value, str) or not value:
-            self.fail(f'must be a non-empty string, got {value!r}', key)
+            self.fail(f'must be a non-empty string, got {_show(value)}', key)
         if choices and value not in choices:
-            self.fail(f'must be one of {", ".join(choices)}; got {value!r}', key)
+            self.fail(f'must be one of {", ".join(choices)}; got {_show(value)}', key)
         return value
 
     def flag(self, key, default=False):
         value = self.raw(key, default)
         if not isinstance(value, bool):
-            self.fail(f'must be true or false, got {value!r}', key)
+            self.fail(f'must be true or false, got {_show(value)}', key)
         return value
 
     def section(self, key, default=_REQUIRED):
@@ -246,11 +265,17 @@ class _Section:
         unknown = [k for k in self.data if k not in self.used]
         if not unknown:
             return
-        key = unknown[0]
+        key = _show(unknown[0]) if not isinstance(unknown[0], str) else unknown[0][:SHOW_CHARS]
         hint = f'allowed keys: {", ".join(sorted(map(str, self.used)))}'
         if f'{key}_deg' in self.used:
             hint = f'{_DEG_HINT}: use {key}_deg'
         self.fail(f'unknown key ({hint})', key)
+
+
+def _show(value):
+    """repr of a bad value for an error message, cut short (it may be anything)."""
+    text = repr(value)
+    return text if len(text) <= SHOW_CHARS else text[:SHOW_CHARS - 3] + '...'
 
 
 # --------------------------------------------------------------------------- sections
@@ -259,13 +284,14 @@ def _shape(sec):
     kind = sec.string('type', choices=SHAPES)
     if kind == 'box':
         size = sec.vector('size')
-        if min(size) <= 0.0:
-            sec.fail(f'box edges must be > 0 m, got {list(size)}', 'size')
+        if min(size) < SIZE_MIN:
+            sec.fail(f'box edges must be >= {SIZE_MIN:g} m, got {list(size)}', 'size')
         shape = Shape('box', size=size)
     elif kind == 'cylinder':
         axis = sec.string('axis', 'x', choices=tuple(AXES))
-        shape = Shape('cylinder', radius=sec.number('radius', low=0.0, low_open=True, unit='m'),
-                      length=sec.number('length', low=0.0, low_open=True, unit='m'),
+        shape = Shape('cylinder', radius=sec.number('radius', low=SIZE_MIN, high=LENGTH_MAX,
+                                                    unit='m'),
+                      length=sec.number('length', low=SIZE_MIN, high=LENGTH_MAX, unit='m'),
                       axis=AXES[axis])
     else:
         shape = Shape('point')
@@ -279,7 +305,7 @@ def _bodies(top):
         name = sec.string('name')
         if name in [b.name for b in bodies]:
             sec.fail(f'duplicate body name {name!r}', 'name')
-        mass = sec.number('mass', low=0.0, low_open=True, unit='kg')
+        mass = sec.number('mass', low=MASS_RANGE[0], high=MASS_RANGE[1], unit='kg')
         shape = _shape(sec.section('shape'))
         position = sec.vector('position')
         specular, diffuse = _optical(sec.section('optical', {}))
@@ -320,10 +346,10 @@ def _tanks(top, bodies):
                          'model')
         else:
             position = sec.vector('position')
-        radius = sec.number('radius', low=0.0, low_open=True, unit='m') \
+        radius = sec.number('radius', low=SIZE_MIN, high=LENGTH_MAX, unit='m') \
             if model == 'sphere' else 0.0
-        capacity = sec.number('capacity', low=0.0, low_open=True, unit='kg')
-        fuel = sec.number('fuel', low=0.0, unit='kg')
+        capacity = sec.number('capacity', low=MASS_RANGE[0], high=MASS_RANGE[1], unit='kg')
+        fuel = sec.number('fuel', low=0.0, high=MASS_RANGE[1], unit='kg')
         if fuel > capacity:
             sec.fail(f'fuel {fuel:g} kg exceeds the capacity {capacity:g} kg', 'fuel')
         sec.done()
@@ -341,10 +367,12 @@ def _transfer(top, tanks):
             sec.fail(f'no tank named {name!r} (tanks: {", ".join(names)})', key)
     if source == target:
         sec.fail('a tank cannot transfer to itself', 'to')
-    max_rate = sec.number('max_rate', low=0.0, low_open=True, unit='kg/s')
-    min_rate = sec.number('min_rate', 0.0, high=0.0, unit='kg/s (negative allows reverse flow)')
+    max_rate = sec.number('max_rate', low=0.0, low_open=True, high=FLOW_MAX, unit='kg/s')
+    min_rate = sec.number('min_rate', 0.0, low=-FLOW_MAX, high=0.0,
+                          unit='kg/s (negative allows reverse flow)')
     rate = sec.number('rate', low=min_rate, high=max_rate, unit='kg/s')
-    amount = sec.number('amount', math.inf, low=0.0, low_open=True, unit='kg')
+    amount = sec.number('amount', math.inf, low=0.0, low_open=True, high=MASS_RANGE[1],
+                        unit='kg')
     sec.done()
     return Transfer(source, target, rate, max_rate, min_rate, amount)
 
@@ -391,10 +419,10 @@ def _attitude(top, orbit):
     frame = sec.string('frame', 'eci', choices=('eci', 'lvlh'))
     if frame == 'lvlh' and orbit is None:
         sec.fail('frame lvlh needs an orbit block; without one use frame: eci', 'frame')
-    angles = sec.vector('euler_321_deg', (0.0, 0.0, 0.0), unit='deg')
+    angles = sec.vector('euler_321_deg', (0.0, 0.0, 0.0), unit='deg', high=360.0)
     if abs(angles[1]) >= 90.0:
         sec.fail('pitch must be within (-90, 90) deg (3-2-1 singularity)', 'euler_321_deg')
-    omega = sec.vector('angular_velocity', (0.0, 0.0, 0.0), unit='rad/s')
+    omega = sec.vector('angular_velocity', (0.0, 0.0, 0.0), unit='rad/s', high=RATE_MAX)
     rate_frame = sec.string('rate_frame', 'eci', choices=('eci', 'lvlh'))
     if rate_frame == 'lvlh' and orbit is None:
         sec.fail('rate_frame lvlh needs an orbit block', 'rate_frame')
@@ -436,25 +464,30 @@ def _thrusters(top, bodies, environment):
         body = sec.string('body')
         if body not in names:
             sec.fail(f'no body named {body!r} (bodies: {", ".join(names)})', 'body')
-        direction = sec.vector('direction', unit='unit vector, exhaust direction')
+        direction = sec.vector('direction', unit='unit vector, exhaust direction', high=1e3)
         length = math.sqrt(sum(c * c for c in direction))
         if length < 1e-9:
             sec.fail('must not be zero', 'direction')
         schedule = sec.raw('schedule')
-        if not isinstance(schedule, list) or not all(
-                isinstance(w, list) and len(w) == 2 and all(isinstance(c, (int, float))
-                                                            for c in w) and w[0] < w[1]
-                for w in schedule):
-            sec.fail('must be a list of [start_s, end_s] firing windows with start < end',
-                     'schedule')
+        if not isinstance(schedule, list) or not all(_window(w) for w in schedule):
+            sec.fail(f'must be a list of [start_s, end_s] firing windows with 0 <= start < end '
+                     f'<= {TIME_MAX:g} s', 'schedule')
         out.append(Thruster(sec.string('name'), body, sec.vector('position'),
                             tuple(c / length for c in direction),
-                            sec.number('thrust', low=0.0, low_open=True, unit='N'),
+                            sec.number('thrust', low=0.0, low_open=True, high=THRUST_MAX,
+                                       unit='N'),
                             sec.number('exponent', 5.0, low=0.0, high=50.0),
                             sec.number('specular', 0.0, low=0.0, high=1.0),
                             tuple((float(a), float(b)) for a, b in schedule)))
         sec.done()
     return tuple(out)
+
+
+def _window(w):
+    """A thruster firing window [start_s, end_s] within [0, TIME_MAX]."""
+    return (isinstance(w, list) and len(w) == 2
+            and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in w)
+            and 0.0 <= w[0] < w[1] <= TIME_MAX)
 
 
 def _check_inertia(scenario, source):
@@ -479,15 +512,45 @@ def _check_inertia(scenario, source):
 # --------------------------------------------------------------------------- loading
 
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that refuses duplicate keys instead of keeping the last one silently."""
+    """SafeLoader that refuses duplicate keys instead of keeping the last one silently, and
+    documents whose alias expansion would exceed NODES_MAX nodes."""
 
     def construct_mapping(self, node, deep=False):
-        keys = [self.construct_object(k, deep=deep) for k, _ in node.value]
-        for k in keys:
-            if keys.count(k) > 1:
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            try:
+                duplicate = key in seen
+                seen.add(key)
+            except TypeError:  # unhashable: the base class reports it
+                continue
+            if duplicate:
                 raise yaml.constructor.ConstructorError(
-                    None, None, f'duplicate key {k!r}', node.start_mark)
+                    None, None, f'duplicate key {_show(key)}', key_node.start_mark)
         return super().construct_mapping(node, deep)
+
+    def get_single_node(self):
+        node = super().get_single_node()
+        _check_expansion(node)
+        return node
+
+
+def _check_expansion(root):
+    """Count nodes as the constructor would visit them, with aliases expanded; stop past
+    NODES_MAX (the walk costs at most that many steps, whatever the aliasing)."""
+    stack, count = [root], 0
+    while stack:
+        node = stack.pop()
+        count += 1
+        if count > NODES_MAX:
+            raise yaml.constructor.ConstructorError(
+                None, None, f'more than {NODES_MAX} values once aliases are expanded',
+                node.start_mark)
+        if isinstance(node, yaml.SequenceNode):
+            stack.extend(node.value)
+        elif isinstance(node, yaml.MappingNode):
+            for key, value in node.value:
+                stack.extend((key, value))
 
 
 # YAML 1.1 (PyYAML) reads 490.0e3 as a string; accept YAML 1.2 floats as people write them.
@@ -503,7 +566,8 @@ def scenario_from_dict(data, source='<scenario>', text=None):
     top = _Section(data, '', source)
     version = top.raw('version')
     if version != VERSION:
-        top.fail(f'unsupported version {version!r}; this refuel_ros reads version {VERSION}',
+        top.fail(f'unsupported version {_show(version)}; this refuel_ros reads version '
+                 f'{VERSION}',
                  'version')
     name = top.string('name')
     description = top.raw('description', '')
@@ -527,11 +591,27 @@ def scenario_from_dict(data, source='<scenario>', text=None):
 
 def parse_scenario(text, source='<scenario>'):
     """Validate a scenario given as YAML text."""
+    if len(text) > FILE_MAX_BYTES:
+        raise ScenarioError(f'{source}: {len(text)} characters; a scenario is at most '
+                            f'{FILE_MAX_BYTES} bytes')
     try:
         data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader subclass)
     except yaml.YAMLError as exc:
-        raise ScenarioError(f'{source}: not valid YAML: {exc}') from None
+        raise ScenarioError(f'{source}{_yaml_problem(exc)}') from None
+    except RecursionError:
+        raise ScenarioError(f'{source}: not valid YAML: nested too deeply') from None
+    except (ValueError, OverflowError) as exc:  # e.g. an integer of more than 4300 digits
+        raise ScenarioError(f'{source}: not valid YAML: {str(exc)[:SHOW_CHARS]}') from None
     return scenario_from_dict(data, source, text)
+
+
+def _yaml_problem(exc):
+    """':LINE:COL: not valid YAML: problem', without the snippet of the file PyYAML adds
+    (which would echo any file a user points us at)."""
+    mark = getattr(exc, 'problem_mark', None) or getattr(exc, 'context_mark', None)
+    where = f':{mark.line + 1}:{mark.column + 1}' if mark is not None else ''
+    problem = getattr(exc, 'problem', None) or getattr(exc, 'context', None) or 'syntax error'
+    return f'{where}: not valid YAML: {problem}'
 
 
 def scenario_dir():
@@ -552,8 +632,33 @@ def load_scenario(name_or_path=DEFAULT_SCENARIO):
         if not path.is_file():
             raise ScenarioError(f'no built-in scenario {name_or_path!r}; choose one of '
                                 f'{", ".join(builtin_names())} or give a path to a .yaml file')
+    return parse_scenario(read_text_file(path), str(path))
+
+
+def read_text_file(path, max_bytes=FILE_MAX_BYTES):
+    """The UTF-8 text of a regular file of at most max_bytes; ScenarioError otherwise.
+
+    Checked before reading: a FIFO would block for ever, /dev/zero never ends.
+    """
     try:
-        text = path.read_text(encoding='utf-8')
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
     except OSError as exc:
         raise ScenarioError(f'{path}: cannot read: {exc.strerror}') from None
-    return parse_scenario(text, str(path))
+    with os.fdopen(fd, 'rb') as f:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise ScenarioError(f'{path}: not a regular file')
+        if info.st_size > max_bytes:
+            raise ScenarioError(f'{path}: {info.st_size} bytes; a scenario is at most '
+                                f'{max_bytes} bytes')
+        try:
+            data = f.read(max_bytes + 1)
+        except OSError as exc:
+            raise ScenarioError(f'{path}: cannot read: {exc.strerror}') from None
+    if len(data) > max_bytes:  # grew while we looked (or a /proc file that lies about size)
+        raise ScenarioError(f'{path}: more than {max_bytes} bytes')
+    try:
+        return data.decode('utf-8')
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f'{path}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset '
+                            f'{exc.start})') from None

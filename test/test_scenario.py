@@ -48,7 +48,8 @@ def test_unknown_scenario_name_lists_the_choices():
 
 
 @pytest.mark.parametrize('edit, expected', [
-    (lambda d: d['bodies'][1].update(mass=-3.0), r'bad.yaml: bodies\[1\].mass: must be > 0'),
+    (lambda d: d['bodies'][1].update(mass=-3.0),
+     r'bad.yaml: bodies\[1\].mass: must be in \[0.001, 1e\+07\] kg'),
     (lambda d: d['bodies'][0].update(colour='red'), r'bodies\[0\].colour: unknown key'),
     (lambda d: d['orbit'].update(inclination=46.0), r'orbit.inclination: .*use inclination_deg'),
     (lambda d: d['tanks'][1].update(fuel=50.0), r'tanks\[1\].fuel: fuel 50 kg exceeds'),
@@ -126,7 +127,7 @@ def test_singular_inertia_is_refused_with_a_fix():
 
 
 def test_yaml_syntax_and_duplicate_keys_are_reported():
-    with pytest.raises(ScenarioError, match='bad.yaml: not valid YAML'):
+    with pytest.raises(ScenarioError, match=r'bad.yaml:2:\d+: not valid YAML'):
         parse_scenario('version: 1\nname: [unclosed', source='bad.yaml')
     with pytest.raises(ScenarioError, match="duplicate key 'name'"):
         parse_scenario('version: 1\nname: a\nname: b\n', source='bad.yaml')

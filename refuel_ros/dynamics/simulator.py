@@ -21,7 +21,7 @@ from scipy.integrate import solve_ivp
 
 from ..environment.model import Environment
 from ..environment.orbit import elements_to_state, gravity, lvlh_rows, lvlh_to_eci
-from ..errors import InputError
+from ..errors import InputError, SimulationError
 from .eom import InertiaPolynomial, rates, rk4_step
 from .mass import TransferInertia
 from .output import Sample, Trajectory
@@ -204,6 +204,9 @@ class Simulator:
             if t_hit <= h:
                 self._stop_at_bound(rate, t_end - remaining)
         self.t = t_end
+        total = sum(self._state)
+        if total - total != 0.0:  # NaN or inf somewhere (inf - inf is NaN); one add per value
+            self._non_finite(self._state)
 
     def advance(self, duration, sample_period, rtol=1e-10, atol=1e-13):
         """Integrate adaptively (DOP853) for duration s and return the Trajectory sampled every
@@ -264,10 +267,24 @@ class Simulator:
     def _ivp_rhs(self, t, y, rate):
         state = tuple(y.tolist())
         if self.environment is not None:
-            return np.array(self._derivative(t, state, rate))
-        inertia, inertia_dot, inverse = self._poly.at(state[7], rate)
-        return np.array(rates(state, inertia, inertia_dot, inverse, self.control_torque)
-                        + (rate,))
+            out = self._derivative(t, state, rate)
+        else:
+            inertia, inertia_dot, inverse = self._poly.at(state[7], rate)
+            out = rates(state, inertia, inertia_dot, inverse, self.control_torque) + (rate,)
+        total = sum(state) + sum(out)
+        if total - total != 0.0:  # stop at once: DOP853 would shrink its step for ever
+            self._non_finite(state, t)
+        return np.array(out)
+
+    def _non_finite(self, state, t=None):
+        t = self.t if t is None else t
+        names = ['q_w', 'q_x', 'q_y', 'q_z', 'omega_x', 'omega_y', 'omega_z', 'transferred',
+                 'r_x', 'r_y', 'r_z', 'v_x', 'v_y', 'v_z']
+        bad = [n for n, v in zip(names, state) if not math.isfinite(v)] or ['a derivative']
+        raise SimulationError(
+            f'the state left floating point at t = {t:.6g} s ({", ".join(bad[:3])} not '
+            'finite): the scenario or the inputs are beyond what can be integrated; the run '
+            'stops here and nothing non-finite is written')
 
     def _append(self, samples, t, y, rate):
         for store, value in zip(samples, (t, y, rate, self.control_torque)):

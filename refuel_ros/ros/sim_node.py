@@ -101,9 +101,8 @@ class SimNode(Node):
             raise RefuelError('sim_node produces sim time; do not set use_sim_time on it')
         if p['state_reliability'] not in ('reliable', 'best_effort'):
             raise RefuelError('state_reliability must be reliable or best_effort')
+        self.scenario = load_scenario(p['scenario'])  # a bad file fails before any wait
         refuse_twin(self, p['name_check_s'])
-
-        self.scenario = load_scenario(p['scenario'])
         self.sim = Simulator(self.scenario)
         self.dt = 1.0 / p['rate_hz']
         self.rtf = p['real_time_factor']
