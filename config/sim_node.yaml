@@ -2,7 +2,7 @@
 sim_node:
   ros__parameters:
     allow_live_limits: false        # true: max_control_torque may be set after start
-    name_check_s: 0.5               # wall s to look for a node of the same name first; 0 = skip
+    name_check_s: 5.0               # wall s after start in which a same-named node stops this one
     scenario: oe_astro_nextsat      # built-in name or path to a scenario .yaml
     rate_hz: 100.0                  # integration and output steps per sim second
     real_time_factor: 1.0           # sim s per wall s; 0 = as fast as possible

@@ -339,6 +339,9 @@ def main(argv=None):
     except KeyboardInterrupt:
         print('refuel: interrupted', file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `refuel info LOG | head`: the reader left, nothing to report
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == '__main__':

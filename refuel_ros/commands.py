@@ -43,6 +43,7 @@ class Commands:
         self.lockstep = lockstep
         self.rejected = Counter()  # reason -> count
         self.adjusted = Counter()  # 'torque_saturated', 'flow_clamped' -> count
+        self.received = Counter()  # 'torque', 'flow' -> messages taken (any outcome)
         self.reset()
 
     def reset(self, keep_controller=False):
@@ -55,6 +56,7 @@ class Commands:
 
     def torque(self, frame_id, values, stamp_ns):
         """Apply a control torque message; returns a warning for people, or None."""
+        self.received['torque'] += 1
         if frame_id not in CONTROL_FRAMES:
             return self._reject('wrong_frame', f'frame_id must be one of {CONTROL_FRAMES} '
                                 '(torque about the COM in stack axes), got ' + repr(frame_id))
@@ -76,6 +78,7 @@ class Commands:
 
     def flow(self, rate):
         """Apply a flow-rate command (kg/s); returns a warning for people, or None."""
+        self.received['flow'] += 1
         if not math.isfinite(rate):
             return self._reject('non_finite_flow', f'non-finite flow-rate command {rate}')
         applied = self.sim.set_flow_rate(rate)

@@ -635,6 +635,17 @@ def load_scenario(name_or_path=DEFAULT_SCENARIO):
     return parse_scenario(read_text_file(path), str(path))
 
 
+def _read_at_most(fd, limit):
+    chunks, size = [], 0
+    while size < limit:
+        chunk = os.read(fd, limit - size)
+        if not chunk:
+            break
+        chunks.append(chunk)
+        size += len(chunk)
+    return b''.join(chunks)
+
+
 def read_text_file(path, max_bytes=FILE_MAX_BYTES):
     """The UTF-8 text of a regular file of at most max_bytes; ScenarioError otherwise.
 
@@ -644,17 +655,18 @@ def read_text_file(path, max_bytes=FILE_MAX_BYTES):
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
     except OSError as exc:
         raise ScenarioError(f'{path}: cannot read: {exc.strerror}') from None
-    with os.fdopen(fd, 'rb') as f:
+    try:
         info = os.fstat(fd)
         if not stat.S_ISREG(info.st_mode):
             raise ScenarioError(f'{path}: not a regular file')
         if info.st_size > max_bytes:
             raise ScenarioError(f'{path}: {info.st_size} bytes; a scenario is at most '
                                 f'{max_bytes} bytes')
-        try:
-            data = f.read(max_bytes + 1)
-        except OSError as exc:
-            raise ScenarioError(f'{path}: cannot read: {exc.strerror}') from None
+        data = _read_at_most(fd, max_bytes + 1)
+    except OSError as exc:
+        raise ScenarioError(f'{path}: cannot read: {exc.strerror}') from None
+    finally:
+        os.close(fd)
     if len(data) > max_bytes:  # grew while we looked (or a /proc file that lies about size)
         raise ScenarioError(f'{path}: more than {max_bytes} bytes')
     try:

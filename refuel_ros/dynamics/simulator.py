@@ -192,6 +192,7 @@ class Simulator:
 
     def step(self, dt):
         """Advance dt seconds with one RK4 step (split at a flow-limit event)."""
+        before = self.t, self._state
         t_end = self.t + dt
         remaining = dt
         while remaining > 1e-12 * dt:
@@ -206,7 +207,8 @@ class Simulator:
         self.t = t_end
         total = sum(self._state)
         if total - total != 0.0:  # NaN or inf somewhere (inf - inf is NaN); one add per value
-            self._non_finite(self._state)
+            bad, (self.t, self._state) = self._state, before  # keep the last finite state
+            self._non_finite(bad)
 
     def advance(self, duration, sample_period, rtol=1e-10, atol=1e-13):
         """Integrate adaptively (DOP853) for duration s and return the Trajectory sampled every
@@ -282,7 +284,7 @@ class Simulator:
                  'r_x', 'r_y', 'r_z', 'v_x', 'v_y', 'v_z']
         bad = [n for n, v in zip(names, state) if not math.isfinite(v)] or ['a derivative']
         raise SimulationError(
-            f'the state left floating point at t = {t:.6g} s ({", ".join(bad[:3])} not '
+            f'the state left floating point after t = {t:.6g} s ({", ".join(bad[:3])} not '
             'finite): the scenario or the inputs are beyond what can be integrated; the run '
             'stops here and nothing non-finite is written')
 

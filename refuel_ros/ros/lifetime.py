@@ -47,9 +47,10 @@ def run_node(name, make_node, loop, args=None):
     """rclpy.init, build the node, run loop(node, stopping) until it returns or stopping()
     turns true (a signal), then close() (if the node has one), destroy and shut down.
 
-    Returns the exit status: 0; 2 for a RefuelError (one fatal line, no traceback); 130 when
-    a second signal came while finalising (the log is finished all the same)."""
-    signals = Signals().install()
+    Returns the exit status: 0; 2 for a RefuelError (one fatal line, no traceback); the
+    node's ``exit_code`` if it set one; 130 when a second signal came while finalising (the
+    log is finished all the same)."""
+    signals = Signals().install()  # before init: a Ctrl-C during start-up stops it too
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     code = 0
@@ -71,8 +72,10 @@ def run_node(name, make_node, loop, args=None):
                 node.close()
             node.destroy_node()
         rclpy.try_shutdown()
+        signals.install()  # try_shutdown resets SIGINT to the default (death) on its way out
+    code = code or getattr(node, 'exit_code', 0)  # e.g. 1: ran, but its recording failed
     if signals.count > 1:
-        print(f'[{name}] stopped by a second signal while finalising; the log was finished',
+        print(f'[{name}] stopped by {signals.count} signals; finished finalising first',
               file=sys.stderr)
         code = code or 130
     return code

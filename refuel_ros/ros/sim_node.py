@@ -53,8 +53,8 @@ PARAMETERS = {
     'allow_live_limits': (False, ParameterDescriptor(
         description='let max_control_torque be changed after start (by anyone on the domain)',
         read_only=True)),
-    'name_check_s': (0.5, _float_range(0.0, 60.0, 'wall seconds to look for another node '
-                                       'of this name before starting (0: no check)',
+    'name_check_s': (5.0, _float_range(0.0, 3600.0, 'wall seconds after start in which '
+                                       'finding another node of this name stops this one',
                                        read_only=True)),
     'scenario': (DEFAULT_SCENARIO, ParameterDescriptor(
         description='built-in scenario name or path to a scenario .yaml', read_only=True)),
@@ -101,8 +101,8 @@ class SimNode(Node):
             raise RefuelError('sim_node produces sim time; do not set use_sim_time on it')
         if p['state_reliability'] not in ('reliable', 'best_effort'):
             raise RefuelError('state_reliability must be reliable or best_effort')
-        self.scenario = load_scenario(p['scenario'])  # a bad file fails before any wait
-        refuse_twin(self, p['name_check_s'])
+        self.scenario = load_scenario(p['scenario'])
+        self.name_check = NameCheck(self, p['name_check_s'])
         self.sim = Simulator(self.scenario)
         self.dt = 1.0 / p['rate_hz']
         self.rtf = p['real_time_factor']
@@ -262,6 +262,7 @@ class SimNode(Node):
         except LogWriteError as exc:
             self.recording_error = str(exc)
             self.recording = None
+            self.exit_code = 1  # the run goes on, but a script must learn the log is short
             self.get_logger().error(f'recording stopped, simulation goes on: {exc}')
 
     # ----------------------------------------------------------------------------- the step
@@ -291,9 +292,10 @@ class SimNode(Node):
 
     def tick(self):
         """Do what is due now (at most one step); return seconds until something is next due."""
+        now = time.monotonic()
+        self.name_check.poll(now)
         if self.done or self.paused:
             return 0.1
-        now = time.monotonic()
         if self.commands.awaiting is not None:
             wait = self._lockstep_wait(now)
             if wait is not None:
@@ -378,9 +380,13 @@ class SimNode(Node):
             ('an input publisher has incompatible QoS', self.input_events['incompatible_qos']),
             ('callback errors', self.guard.count > 0),
             ('recording stopped', self.recording_error is not None)) if on]
-        twins = count_same_name(self)
+        twins = self.name_check.twins()
         error = [f'{twins} nodes named {self.get_fully_qualified_name()} on this domain']\
             if twins > 1 else []
+        if error and not self.name_check.warned:
+            self.name_check.warned = True
+            self.get_logger().error(f'{error[0]}: their outputs interleave; the newer one '
+                                    'should stop (rename or namespace it)')
         level = DiagnosticStatus.ERROR if error else (
             DiagnosticStatus.WARN if warn else DiagnosticStatus.OK)
         status = DiagnosticStatus(
@@ -401,6 +407,7 @@ class SimNode(Node):
         for reason in REJECTIONS:
             values[f'rejected_{reason}'] = self.commands.rejected[reason]
         values.update(self.commands.adjusted)
+        values.update({f'received_{k}': self.commands.received[k] for k in ('torque', 'flow')})
         values.update(self.input_events)
         values['callback_errors'] = self.guard.count
         values['last_callback_error'] = self.guard.last
@@ -446,25 +453,35 @@ class SimNode(Node):
                 say(self, f'recording could not be finalised: {exc}')
 
 
-def count_same_name(node):
-    """How many nodes on the graph have this node's fully qualified name (itself included)."""
-    me = node.get_fully_qualified_name()
-    return sum(1 for n in node.get_fully_qualified_node_names() if n == me)
+class NameCheck:
+    """Two nodes of one name interleave their outputs and both obey one reset or
+    SetParameters call. DDS discovery of a running peer took 0.3 to 2.7 s here, so the graph
+    is polled for the first ``seconds`` after start: a twin seen then means this node is the
+    newcomer, and it stops (RefuelError, exit 2). A twin that appears later is the other
+    node's to refuse; until it does, /diagnostics reports ERROR."""
 
+    PERIOD_S = 0.1  # a graph query costs tens of µs: negligible at this rate
 
-def refuse_twin(node, seconds):
-    """Look for another node of this name for up to seconds (discovery runs meanwhile);
-    two would interleave their outputs and both obey one reset or SetParameters call."""
-    deadline = time.monotonic() + seconds
-    while True:
-        if count_same_name(node) > 1:
-            raise RefuelError(
-                f'another node named {node.get_fully_qualified_name()} is already running on '
-                'this ROS domain; give this one its own namespace (--ros-args -r __ns:=/stack2)'
-                ' or name (-r __node:=sim2)')
-        if time.monotonic() >= deadline:
+    def __init__(self, node, seconds):
+        self.node = node
+        self.until = time.monotonic() + seconds
+        self.next = 0.0
+        self.warned = False
+
+    def twins(self):
+        """Nodes on the graph with this node's fully qualified name, itself included."""
+        me = self.node.get_fully_qualified_name()
+        return sum(1 for n in self.node.get_fully_qualified_node_names() if n == me)
+
+    def poll(self, now):
+        if now >= self.until or now < self.next:
             return
-        time.sleep(0.02)  # discovery runs in the middleware's threads; poll the graph
+        self.next = now + self.PERIOD_S
+        if self.twins() > 1:
+            raise RefuelError(
+                f'another node named {self.node.get_fully_qualified_name()} is already running'
+                ' on this ROS domain; give this one its own namespace (--ros-args -r '
+                '__ns:=/stack2) or name (-r __node:=sim2)')
 
 
 def _shorten(text):

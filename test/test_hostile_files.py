@@ -1,0 +1,180 @@
+"""Hostile and careless scenario files, through both entry points (`refuel simulate` and
+sim_node): each ends in bounded time with status 2 and exactly one line, never echoing the
+file's content. The files are made here, not shipped."""
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import pytest
+import yaml
+
+from refuel_ros.scenario import load_scenario
+
+SECRET = 'TOPSECRET-3f9a'  # must never appear in any message
+BOUND_S = 30.0  # per case, generous for a loaded 2-core machine; today's worst is ~3 s
+
+
+def _mission():
+    return yaml.safe_load(open(load_scenario('trmm_100').source))
+
+
+def _edited(edit):
+    data = _mission()
+    edit(data)
+    return yaml.safe_dump(data)
+
+
+def _laughs(levels=9):
+    lines = ['a0: &a0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
+    for i in range(1, levels):
+        lines.append(f'a{i}: &a{i} [' + ', '.join([f'*a{i - 1}'] * 9) + ']')
+    return '\n'.join(lines) + '\n'
+
+
+def _body(key, value):
+    return lambda d: d['bodies'][0].update({key: value})
+
+
+def _tank(key, value):
+    return lambda d: d['tanks'][0].update({key: value})
+
+
+TEXT_CASES = {
+    'billion_laughs': _laughs(),
+    'many_keys': ''.join(f'k{i}: {i}\n' for i in range(20000)),  # linear duplicate check
+    'duplicate_key': 'version: 1\nname: a\nname: b\n',
+    'deep_flow': '[' * 5000 + ']' * 5000,
+    'deep_block': ''.join(' ' * i + f'k{i}:\n' for i in range(1500)),
+    'int_400_digits': _edited(_body('mass', int('9' * 400))),
+    'int_5000_digits': 'version: ' + '9' * 5000 + '\n',
+    'mass_1e308': _edited(_body('mass', 1e308)),
+    'mass_tiny': _edited(_body('mass', 5e-324)),
+    'fuel_1e308': _edited(_tank('fuel', 1e308)),
+    'omega_1e308': _edited(lambda d: d['attitude'].update(angular_velocity=[1e308, 0, 0])),
+    'position_1e300': _edited(_body('position', [1e300, 0, 0])),
+    'rate_1e308': _edited(lambda d: d['transfer'].update(max_rate=1e308, rate=1e300)),
+    'python_tag': '!!python/object/apply:os.system ["echo pwned"]\n',
+    'empty': '',
+    'comment_only': '# nothing here\n',
+    'scalar': f'{SECRET}\n',
+    'list': f'- {SECRET}\n- 2\n',
+    'tab_indent': f'version: 1\nname:\n\t{SECRET}\n',
+    'secret_text': f'user=admin\npassword: {SECRET}: x\n',
+    'unclosed': f'version: 1\nname: "{SECRET}\n',
+    'bad_date': _edited(lambda d: d['orbit'].update(epoch='2020-13-45T00:00:00Z')),
+    'schedule_inf': _edited(lambda d: d.update(thrusters=[{
+        'name': 't', 'body': d['bodies'][0]['name'], 'position': [0, 0, 0],
+        'direction': [1, 0, 0], 'thrust': 1.0, 'schedule': [[0, float('inf')]]}])),
+    'too_big': '# ' + 'x' * (300 << 10) + '\n',
+}
+BYTE_CASES = {
+    'latin1': f'version: 1\nname: caf\xe9 {SECRET}\n'.encode('latin-1'),
+    'nul_bytes': b'version: 1\x00\x00\nname: x\n',
+    'binary': bytes(range(256)) * 4,
+}
+
+
+@pytest.fixture(scope='module')
+def corpus(tmp_path_factory):
+    """{case: path}; special files (FIFO, /dev/zero, a directory, a missing file) included."""
+    root = tmp_path_factory.mktemp('hostile')
+    paths = {}
+    for name, text in TEXT_CASES.items():
+        paths[name] = root / f'{name}.yaml'
+        paths[name].write_text(text, encoding='utf-8')
+    for name, data in BYTE_CASES.items():
+        paths[name] = root / f'{name}.yaml'
+        paths[name].write_bytes(data)
+    paths['fifo'] = root / 'fifo.yaml'
+    os.mkfifo(paths['fifo'])
+    paths['dev_zero'] = root / 'zero.yaml'
+    paths['dev_zero'].symlink_to('/dev/zero')
+    paths['directory'] = root / 'dir.yaml'
+    paths['directory'].mkdir()
+    paths['missing'] = root / 'missing.yaml'
+    return paths
+
+
+def _check(case, proc, out, elapsed):
+    lines = [line for line in out.splitlines() if line.strip()]
+    assert proc.returncode == 2, f'{case}: status {proc.returncode}\n{out}'
+    assert len(lines) == 1, f'{case}: {len(lines)} lines\n{out}'
+    assert SECRET not in out and 'Traceback' not in out, f'{case}: {out}'
+    assert elapsed < BOUND_S, f'{case}: {elapsed:.1f} s'
+    return lines[0]
+
+
+def _run_all(commands, parallel=3):
+    """Run {case: argv} a few at a time; {case: (proc, output, seconds)}."""
+    results, pending = {}, list(commands.items())
+    running = []
+    env = dict(os.environ, PYTHONUNBUFFERED='1')
+    while pending or running:
+        while pending and len(running) < parallel:
+            case, argv = pending.pop()
+            proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                    stdin=subprocess.DEVNULL, text=True, env=env)
+            running.append((case, proc, time.monotonic()))
+        case, proc, start = running.pop(0)
+        try:
+            out, _ = proc.communicate(timeout=BOUND_S)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out = proc.communicate()[0] + '\n[killed: no answer in time]'
+        results[case] = (proc, out, time.monotonic() - start)
+    return results
+
+
+def test_refuel_simulate_refuses_each_hostile_file_in_one_line(corpus):
+    results = _run_all({case: [sys.executable, '-m', 'refuel_ros', 'simulate', str(path)]
+                        for case, path in corpus.items()})
+    for case, (proc, out, elapsed) in sorted(results.items()):
+        line = _check(case, proc, out, elapsed)
+        assert line.startswith('refuel: error: '), f'{case}: {line}'
+        assert str(corpus[case]) in line or case == 'missing', f'{case}: {line}'
+
+
+@pytest.mark.ros
+def test_sim_node_refuses_each_hostile_file_in_one_line(corpus, ros_domain):
+    pytest.importorskip('rclpy')
+    exe = shutil.which('sim_node', path=os.path.dirname(sys.executable))
+    if exe is None:
+        pytest.skip('sim_node console script not installed (pip install -e .)')
+    os.environ['ROS_DOMAIN_ID'] = str(ros_domain)  # inherited by the children below
+    results = _run_all({case: [exe, '--ros-args', '-p', f'scenario:={path}']
+                        for case, path in corpus.items()})
+    for case, (proc, out, elapsed) in sorted(results.items()):
+        line = _check(case, proc, out, elapsed)
+        assert '[FATAL]' in line and '[sim_node]' in line, f'{case}: {line}'
+
+
+@pytest.mark.parametrize('case, expected', [
+    ('billion_laughs', 'more than 100000 values once aliases are expanded'),
+    ('duplicate_key', ":3:1: not valid YAML: duplicate key 'name'"),
+    ('deep_flow', 'nested too deeply'),
+    ('int_400_digits', 'bodies[0].mass: is too large for a number (400 digits)'),
+    ('mass_1e308', 'bodies[0].mass: must be in [0.001, 1e+07] kg, got 1e+308'),
+    ('mass_tiny', 'bodies[0].mass: must be in [0.001, 1e+07] kg'),
+    ('fuel_1e308', 'tanks[0].fuel: must be in [0, 1e+07] kg'),
+    ('omega_1e308', 'attitude.angular_velocity.0: must be in [-20, 20] rad/s'),
+    ('position_1e300', 'bodies[0].position.0: must be in [-1000, 1000] m'),
+    ('rate_1e308', 'transfer.max_rate: must be in [0, 10000] kg/s'),
+    ('python_tag', ':1:1: not valid YAML: could not determine a constructor'),
+    ('tab_indent', ':3:1: not valid YAML'),
+    ('fifo', 'not a regular file'),
+    ('dev_zero', 'not a regular file'),
+    ('directory', 'not a regular file'),
+    ('latin1', 'not UTF-8 text (byte 0xe9 at offset 20)'),
+    ('too_big', 'a scenario is at most 262144 bytes'),
+    ('schedule_inf', 'firing windows with 0 <= start < end <= 1e+09 s'),
+])
+def test_each_refusal_says_what_is_wrong(corpus, case, expected):
+    from refuel_ros.errors import ScenarioError
+    start = time.monotonic()
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(str(corpus[case]))
+    assert expected in str(info.value)
+    assert str(corpus[case]) in str(info.value)
+    assert time.monotonic() - start < BOUND_S
