@@ -15,13 +15,14 @@ pytest.importorskip('rclpy')
 pytestmark = pytest.mark.ros
 
 
-def _start(ros_domain, *ros_args):
+def _start(ros_domain, *ros_args, env=None, preexec_fn=None):
     exe = shutil.which('sim_node', path=os.path.dirname(sys.executable))
     if exe is None:
         pytest.skip('sim_node console script not installed (pip install -e .)')
-    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_domain), PYTHONUNBUFFERED='1')
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_domain), PYTHONUNBUFFERED='1', **(env or {}))
     return subprocess.Popen([exe, '--ros-args', *ros_args], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+                            stderr=subprocess.STDOUT, text=True, preexec_fn=preexec_fn,
+                            stdin=subprocess.DEVNULL)
 
 
 def _wait_for_line(proc, text, timeout=30.0):

@@ -446,6 +446,7 @@ class SimNode(Node):
         """Finalise an active recording (safe to call twice, also after rclpy shut down)."""
         if self.recording is not None:
             recording, self.recording = self.recording, None
+            say(self, f'finalising the recording ({recording.count} messages)')
             try:
                 recording.close()
                 say(self, f'recording finalised ({recording.count} messages)')

@@ -1,0 +1,131 @@
+"""sim_node in its own process under faults a user meets: a twin of the same name, a disk that
+fills up, a log directory that cannot be made, and Ctrl-C pressed twice."""
+import os
+import resource
+import signal
+import subprocess
+import sys
+
+import pytest
+
+from refuel_ros.log import BagReader
+from refuel_ros.log.repair import repair
+
+from test_sim_node_process import _start, _wait_for_line
+
+pytest.importorskip('rclpy')
+pytestmark = pytest.mark.ros
+
+
+def test_a_second_node_of_the_same_name_refuses_to_run(ros_domain):
+    first = _start(ros_domain, '-p', 'real_time_factor:=1.0', '-p', 'name_check_s:=0.0',
+                   '-p', 'status_period_s:=0.2')
+    try:
+        _wait_for_line(first, 'moved')  # stepping and publishing
+        # A long window: discovery of a running peer takes seconds on a loaded machine.
+        second = _start(ros_domain, '-p', 'name_check_s:=120.0')
+        out, _ = second.communicate(timeout=150)
+        assert second.returncode == 2, out
+        fatal = [line for line in out.splitlines() if '[FATAL]' in line]
+        assert len(fatal) == 1 and 'another node named /sim_node' in fatal[0]
+        assert '__ns:=' in fatal[0] and 'Traceback' not in out
+        renamed = _start(ros_domain, '-r', '__node:=sim2', '-p', 'name_check_s:=0.0',
+                         '-p', 'duration_s:=0.5', '-p', 'real_time_factor:=0.0')
+        out, _ = renamed.communicate(timeout=60)
+        assert renamed.returncode == 0, out
+    finally:
+        first.send_signal(signal.SIGINT)
+        first.communicate(timeout=30)
+    assert first.returncode == 0
+
+
+def test_a_full_disk_ends_the_recording_not_the_run(ros_domain, tmp_path):
+    """RLIMIT_FSIZE stands in for a full disk: the write fails with EFBIG (Python ignores
+    SIGXFSZ). The node says so in one line, simulates to the end, exits 1, and the log up
+    to the failure is recovered by refuel log repair."""
+    log = tmp_path / 'rec'
+    limit = 1 << 20
+
+    def small_disk():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+    env_log = dict(ROS_LOG_DIR=str(tmp_path / 'roslog'))
+    proc = _start(ros_domain, '-p', 'real_time_factor:=0.0', '-p', 'duration_s:=150.0',
+                  '-p', f'record:={log}', '-p', 'name_check_s:=0.0',
+                  '-p', 'status_period_s:=0.0', preexec_fn=small_disk, env=env_log)
+    out, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 1, out
+    errors = [line for line in out.splitlines() if '[ERROR]' in line]
+    assert len(errors) == 1 and 'recording stopped, simulation goes on' in errors[0], out
+    assert 'File too large' in errors[0] and 'refuel log repair' in errors[0]
+    assert 'duration 150 s reached' in out and 'Traceback' not in out
+    kept = repair(log)
+    bag = BagReader(log)
+    steps = bag.counts['/clock']
+    assert kept > 1000 and 0 < steps < 15001  # cut short, not the whole run
+    assert bag.counts['/refuel/attitude'] in (steps - 1, steps, steps + 1)
+
+
+@pytest.mark.parametrize('where', ['/proc/refuel_log', 'FILE/log', '/sys/refuel_log'])
+def test_a_log_directory_that_cannot_be_made_is_one_line(ros_domain, tmp_path, where):
+    afile = tmp_path / 'afile'
+    afile.write_text('x')
+    path = where.replace('FILE', str(afile))
+    node = _start(ros_domain, '-p', f'record:={path}', '-p', 'name_check_s:=0.0')
+    out, _ = node.communicate(timeout=60)
+    assert node.returncode == 2 and len(out.strip().splitlines()) == 1, out
+    assert f'{path}: cannot create a log here' in out
+    cli = subprocess.run([sys.executable, '-m', 'refuel_ros', 'simulate', '--duration', '5',
+                          '--out', path], capture_output=True, text=True, timeout=60)
+    assert cli.returncode == 2 and cli.stderr.count('\n') == 1, cli.stderr
+    assert f'{path}: cannot create a log here' in cli.stderr
+
+
+def test_a_full_disk_in_refuel_simulate_is_one_line(tmp_path):
+    def small_disk():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (1 << 20, 1 << 20))
+    out = tmp_path / 'sim'
+    cli = subprocess.run([sys.executable, '-m', 'refuel_ros', 'simulate', 'trmm_100',
+                          '--out', str(out)], capture_output=True, text=True, timeout=120,
+                         preexec_fn=small_disk)
+    assert cli.returncode == 2 and cli.stderr.count('\n') == 1, cli.stderr
+    assert 'writing failed: File too large' in cli.stderr and 'Traceback' not in cli.stderr
+    assert repair(out) > 0
+
+
+@pytest.mark.parametrize('trial', range(3))
+def test_a_second_signal_while_stopping_still_finishes_the_log(ros_domain, tmp_path, trial):
+    """SIGINT then SIGTERM back to back (two kinds, so the kernel cannot merge them into
+    one): the second lands before or during finalising; the log is finished all the same."""
+    log = tmp_path / 'rec'
+    proc = _start(ros_domain, '-p', 'real_time_factor:=0.0', '-p', f'record:={log}',
+                  '-p', 'name_check_s:=0.0', '-p', 'status_period_s:=0.2')
+    for _ in range(trial + 2):  # a longer run each trial: more to finalise
+        _wait_for_line(proc, 'moved')
+    proc.send_signal(signal.SIGINT)
+    proc.send_signal(signal.SIGTERM)
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 130, out
+    assert 'Traceback' not in out and out.count('stopped by 2 signals') == 1
+    _assert_complete(log)
+
+
+def test_ctrl_c_twice_during_finalising_still_finishes_the_log(ros_domain, tmp_path):
+    log = tmp_path / 'rec'
+    proc = _start(ros_domain, '-p', 'real_time_factor:=0.0', '-p', f'record:={log}',
+                  '-p', 'name_check_s:=0.0', '-p', 'status_period_s:=0.2')
+    _wait_for_line(proc, 'moved')
+    _wait_for_line(proc, 'moved')
+    proc.send_signal(signal.SIGINT)
+    _wait_for_line(proc, 'finalising the recording')
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode in (0, 130), out  # 0: it had finished before the second landed
+    assert 'Traceback' not in out
+    _assert_complete(log)
+
+
+def _assert_complete(log):
+    bag = BagReader(log)  # complete: summary written, and metadata.yaml beside it
+    assert (log / 'metadata.yaml').is_file()
+    assert bag.counts['/clock'] == bag.counts['/refuel/attitude'] > 10
