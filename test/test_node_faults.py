@@ -1,6 +1,5 @@
 """sim_node in its own process under faults a user meets: a twin of the same name, a disk that
 fills up, a log directory that cannot be made, and Ctrl-C pressed twice."""
-import os
 import resource
 import signal
 import subprocess
