@@ -11,7 +11,9 @@ sim_node:
     publish_clock: true             # /clock every step
     control_timeout_s: 1.0          # sim s after which a control torque drops to zero (0: never)
     max_control_torque: 10.0        # N·m, norm limit on control torques
+    start_paused: false             # hold at step 0 until refuel/pause {data: false}
     duration_s: 0.0                 # sim s to run; 0 = until stopped
     record: ''                      # log directory to write (rosbag2 MCAP); empty = none
     state_reliability: reliable     # QoS of state topics: reliable | best_effort
+    state_depth: 1000               # history of state topics: steps a slow reliable reader may lag
     status_period_s: 5.0            # wall s between status lines; 0 = none

@@ -53,6 +53,9 @@ class BagWriter:
         self._first = None
         self._last = None
         self._run_metadata = dict(run_metadata or {})
+        # metadata.yaml custom_data: the run settings (without the scenario) and what close()
+        # callers add (the recorder's loss counts)
+        self.custom_data = {k: v for k, v in self._run_metadata.items() if k != 'scenario'}
         with self._io():
             self._mcap.start(profile='ros2', library='refuel_ros')
             if self._run_metadata:  # written first: it survives a crash (refuel log repair)
@@ -152,7 +155,7 @@ class BagWriter:
             'files': [{'path': self.file_name,
                        'starting_time': {'nanoseconds_since_epoch': start},
                        'duration': {'nanoseconds': duration}, 'message_count': count}],
-            'custom_data': {k: v for k, v in self._run_metadata.items() if k != 'scenario'},
+            'custom_data': dict(self.custom_data),
             'ros_distro': 'kilted',
         }
 

@@ -9,9 +9,11 @@ appear later are recorded too. Log time is the recorder's clock at reception (wa
 time with use_sim_time:=true), as rosbag2 does. SIGINT/SIGTERM finalise the log; after a
 SIGKILL, ``refuel log repair`` rebuilds it from the chunks already on disk.
 """
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor
 
 from ..errors import RefuelError
@@ -47,6 +49,9 @@ class RecorderNode(Node):
         self.subscribed = {}
         self.count = 0
         self.bytes = 0
+        self.lost = {}  # topic -> messages the middleware reports lost before we took them
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_timer(1.0, self._publish_diagnostics)
         self.create_timer(self.get_parameter('discovery_period_s').value, self._discover)
         period = self.get_parameter('status_period_s').value
         if period > 0.0:
@@ -90,8 +95,12 @@ class RecorderNode(Node):
             qos_profile(reliable=q.reliability == ReliabilityPolicy.RELIABLE,
                         transient_local=q.durability == DurabilityPolicy.TRANSIENT_LOCAL,
                         depth=0) for q in offered])
+        self.lost[name] = 0
+        events = SubscriptionEventCallbacks(
+            message_lost=lambda info, n=name: self._on_lost(n, info))
         self.subscribed[name] = self.create_subscription(
-            msg_class, name, lambda data, n=name: self._on_message(n, data), qos, raw=True)
+            msg_class, name, lambda data, n=name: self._on_message(n, data), qos, raw=True,
+            event_callbacks=events)
         self.get_logger().info(f'recording {name} [{msgtype}]')
 
     def _on_message(self, name, data):
@@ -113,6 +122,27 @@ class RecorderNode(Node):
                     return
                 self._write(name, now, taken[0])
 
+    def _on_lost(self, name, info):
+        """The middleware's message-lost event (as rosbag2's recorder counts them)."""
+        self.lost[name] += info.total_count_change
+        self.get_logger().warning(f'{name}: {info.total_count_change} messages lost before '
+                                  f'they could be recorded ({self.lost[name]} in all)',
+                                  throttle_duration_sec=2.0)
+
+    def _publish_diagnostics(self):
+        lost = sum(self.lost.values())
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.WARN if lost else DiagnosticStatus.OK,
+            name=f'refuel_ros: {self.get_fully_qualified_name()}', hardware_id='recorder',
+            message=f'{lost} messages lost' if lost else 'recording')
+        values = {'messages_recorded': self.count, 'messages_lost': lost,
+                  'bytes_recorded': self.bytes}
+        values.update({f'lost {name}': n for name, n in self.lost.items() if n})
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.diagnostics_pub.publish(msg)
+
     def _write(self, name, t_ns, data):
         self.bag.write(name, t_ns, data)
         self.count += 1
@@ -125,9 +155,13 @@ class RecorderNode(Node):
                                f'{recorded} topics')
 
     def close(self):
-        """Finalise the log (summary, metadata.yaml)."""
+        """Finalise the log (summary, metadata.yaml), with the loss counts in custom_data."""
+        lost = sum(self.lost.values())
+        self.bag.custom_data['messages_lost'] = str(lost)
+        self.bag.custom_data.update({f'messages_lost {n}': str(c) for n, c in self.lost.items()})
         self.bag.close()
-        say(self, f'log finalised: {self.count} messages')
+        say(self, f'log finalised: {self.count} messages' + (
+            f', {lost} lost in the middleware before recording' if lost else ''))
 
 
 def main(args=None):

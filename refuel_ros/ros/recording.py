@@ -13,9 +13,8 @@ class NodeRecording:
         self.bag = BagWriter(path, run_metadata(scenario, generator='sim_node', **info))
         self.count = 0
 
-    def add_topic(self, name, msgtype, reliable=True):
-        self.bag.add_topic(name, msgtype, qos=[qos_profile(reliable=reliable,
-                                                           depth=10 if reliable else 1)])
+    def add_topic(self, name, msgtype, reliable=True, depth=10):
+        self.bag.add_topic(name, msgtype, qos=[qos_profile(reliable=reliable, depth=depth)])
 
     def write(self, name, t_ns, message):
         self.bag.write(name, t_ns, serialize_message(message))

@@ -21,7 +21,8 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import (
+    FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult)
 from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
 
@@ -71,6 +72,9 @@ PARAMETERS = {
     'control_timeout_s': (1.0, _float_range(0.0, 3600.0, 'sim seconds after which a control '
                                             'torque is dropped to zero (0: never)')),
     'max_control_torque': (10.0, _float_range(0.0, 1.0e6, 'control torque norm limit, N·m')),
+    'start_paused': (False, ParameterDescriptor(
+        description='hold at step 0 until refuel/pause is called with data: false (to set up '
+        'recorders and viewers first)', read_only=True)),
     'duration_s': (0.0, _float_range(0.0, 1.0e9, 'sim seconds to run, 0 = until stopped',
                                      read_only=True)),
     'record': ('', ParameterDescriptor(description='log directory to write (rosbag2 MCAP) '
@@ -79,6 +83,10 @@ PARAMETERS = {
     'state_reliability': ('reliable', ParameterDescriptor(
         description='QoS reliability of the state topics: reliable or best_effort',
         read_only=True)),
+    'state_depth': (1000, ParameterDescriptor(
+        description='history depth of the state topics: how many steps a slow reliable '
+        'subscriber (a recorder) may fall behind before it loses any', read_only=True,
+        integer_range=[IntegerRange(from_value=1, to_value=100000, step=1)])),
     'status_period_s': (5.0, _float_range(0.0, 3600.0, 'wall seconds between status log '
                                           'lines (0: none)', read_only=True)),
 }
@@ -132,11 +140,13 @@ class SimNode(Node):
             self._register_recording()
 
         self._reset_run_state()
+        self.paused = p['start_paused']
         self._publish(first)
         self.get_logger().info(
             f'scenario {self.scenario.name}: {_shorten(self.scenario.description)}; '
             f'{p["rate_hz"]:g} Hz, real_time_factor {self.rtf:g}'
             + (', lockstep' if self.lockstep else '')
+            + (', paused until refuel/pause {data: false}' if self.paused else '')
             + (f', recording to {p["record"]}' if self.recording else ''))
 
     # ----------------------------------------------------------------------------- interfaces
@@ -144,7 +154,9 @@ class SimNode(Node):
     def _create_interfaces(self, p):
         reliability = (ReliabilityPolicy.RELIABLE if p['state_reliability'] == 'reliable'
                        else ReliabilityPolicy.BEST_EFFORT)
-        state_qos = QoSProfile(depth=10, reliability=reliability)
+        # Deep: a reliable reader that stalls (a recorder on a loaded machine) is re-sent what
+        # it missed from this history; at depth 10 a 30 ms stall at 1 200 steps/s lost steps.
+        state_qos = QoSProfile(depth=p['state_depth'], reliability=reliability)
         clock_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                                history=HistoryPolicy.KEEP_LAST)
         self.pubs = {}
@@ -171,8 +183,10 @@ class SimNode(Node):
 
     def _register_recording(self):
         for topic, msgtype in output_topics(self.torque_sources).items():
+            qos = self.pubs[topic].qos_profile
             self.recording.add_topic(self.pubs[topic].topic_name, msgtype,
-                                     reliable=topic != CLOCK)
+                                     reliable=qos.reliability == ReliabilityPolicy.RELIABLE,
+                                     depth=qos.depth)
         self.recording.add_topic(self._resolve(CONTROL_TORQUE),
                                  'geometry_msgs/msg/Vector3Stamped')
         self.recording.add_topic(self._resolve(FLOW_RATE_CMD), 'std_msgs/msg/Float64')
