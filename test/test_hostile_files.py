@@ -178,3 +178,33 @@ def test_each_refusal_says_what_is_wrong(corpus, case, expected):
     assert expected in str(info.value)
     assert str(corpus[case]) in str(info.value)
     assert time.monotonic() - start < BOUND_S
+
+
+@pytest.fixture(scope='module')
+def bad_logs(tmp_path_factory):
+    """Files that are not logs, under the names of logs."""
+    root = tmp_path_factory.mktemp('badlogs')
+    made = {'junk.mcap': os.urandom(5000), 'empty.mcap': b'',
+            'magic_only.mcap': b'\x89MCAP0\r\n', 'text.mcap': f'{SECRET}\n'.encode()}
+    paths = {}
+    for name, data in made.items():
+        paths[name] = root / name
+        paths[name].write_bytes(data)
+    paths['fifo.mcap'] = root / 'fifo.mcap'
+    os.mkfifo(paths['fifo.mcap'])
+    paths['zero.mcap'] = root / 'zero.mcap'
+    paths['zero.mcap'].symlink_to('/dev/zero')
+    paths['dir_of_junk'] = root / 'dir_of_junk'
+    paths['dir_of_junk'].mkdir()
+    (paths['dir_of_junk'] / 'x_0.mcap').write_bytes(os.urandom(3000))
+    return paths
+
+
+def test_commands_refuse_files_that_are_not_logs_in_one_line(bad_logs):
+    commands = {}
+    for name, path in bad_logs.items():
+        for verb in ('info', 'resim', 'plot'):
+            commands[f'{verb} {name}'] = [sys.executable, '-m', 'refuel_ros', verb, str(path)]
+    for case, (proc, out, elapsed) in sorted(_run_all(commands).items()):
+        line = _check(case, proc, out, elapsed)
+        assert line.startswith('refuel: error: '), f'{case}: {line}'

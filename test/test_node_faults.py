@@ -128,3 +128,18 @@ def _assert_complete(log):
     bag = BagReader(log)  # complete: summary written, and metadata.yaml beside it
     assert (log / 'metadata.yaml').is_file()
     assert bag.counts['/clock'] == bag.counts['/refuel/attitude'] > 10
+
+
+def test_a_huge_description_is_cut_short_in_the_start_line(ros_domain, tmp_path):
+    import yaml
+    from refuel_ros.scenario import load_scenario
+    data = yaml.safe_load(open(load_scenario('trmm_100').source))
+    data['description'] = 'very long description ' * 10000  # 220 kB, under the file cap
+    path = tmp_path / 'long.yaml'
+    path.write_text(yaml.safe_dump(data))
+    proc = _start(ros_domain, '-p', f'scenario:={path}', '-p', 'duration_s:=0.1',
+                  '-p', 'real_time_factor:=0.0', '-p', 'name_check_s:=0.0')
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 0, out[:2000]
+    start = next(line for line in out.splitlines() if 'scenario trmm_100' in line)
+    assert len(start) < 400 and '…' in start

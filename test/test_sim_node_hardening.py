@@ -116,3 +116,27 @@ def test_safety_limit_is_read_only_unless_allowed_at_launch(harness):
     allowed = harness(real_time_factor=0.0, allow_live_limits=True, max_control_torque=10.0)
     result = allowed.node.set_parameters([Parameter('max_control_torque', value=2.0)])
     assert result[0].successful and allowed.node.commands.max_torque == 2.0
+
+
+def test_extreme_answers_in_lockstep_are_saturated_and_the_run_goes_on(harness):
+    h = harness(real_time_factor=0.0, lockstep=True, max_control_torque=10.0)
+    pub = h.publisher(Vector3Stamped, 'refuel/control_torque')
+    h.wait_for_discovery()
+    answer = h.answering(pub, lambda ns: EXTREMES[(ns // 10_000_000) % len(EXTREMES)])
+    h.spin_until(lambda: answer() or h.node.steps >= 3 * len(EXTREMES))
+    assert h.node.lockstep_timeouts == 0 and h.node.guard.count == 0
+    assert h.node.commands.adjusted['torque_saturated'] > 0
+    assert finite(*h.node.sim.omega, *h.node.sim.quaternion)
+
+
+def test_a_controller_whose_qos_cannot_match_is_a_diagnostic(harness):
+    """A best-effort publisher never reaches sim_node's reliable subscription: the middleware
+    says so (incompatible QoS event), and /diagnostics carries it as a WARN."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    h = harness(real_time_factor=0.0)
+    h.probe.create_publisher(Vector3Stamped, 'refuel/control_torque', QoSProfile(
+        depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+    h.spin_until(lambda: h.node.input_events['incompatible_qos'] > 0)
+    h.spin_until(lambda: h.diagnostics().get('incompatible_qos', '0') != '0')
+    status = h.received['diagnostics'][-1].status[0]
+    assert 'incompatible QoS' in status.message and status.level == b'\x01'

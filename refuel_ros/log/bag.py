@@ -170,19 +170,22 @@ class BagReader:
             if not files:
                 raise RefuelError(f'{path}: no .mcap file in this directory; is it a log?')
             self.mcap_path = files[0]
-        elif path.is_file():
+        elif path.is_file() and not path.is_fifo():
             self.mcap_path = path
         else:
             raise RefuelError(f'{path}: no such log (give a log directory or a .mcap file)')
         self.path = path
-        with open(self.mcap_path, 'rb') as f:
-            reader = make_reader(f)
+        if not self.mcap_path.is_file():  # a FIFO or a device would block or never end
+            raise RefuelError(f'{self.mcap_path}: not a regular file')
+        with self._open() as f:
             try:
+                reader = make_reader(f)
                 summary = reader.get_summary()
                 self.metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-            except Exception as exc:  # mcap raises several types for a truncated file
-                raise RefuelError(f'{self.mcap_path}: not a complete MCAP file ({exc}); '
-                                  'was the writer stopped before it finished?') from None
+            except Exception as exc:  # noqa: BLE001 - mcap raises many types for bad files
+                raise RefuelError(f'{self.mcap_path}: not a complete MCAP file '
+                                  f'({type(exc).__name__}: {str(exc)[:80]}); was the writer '
+                                  'stopped before it finished (refuel log repair)?') from None
         if summary is None:
             raise RefuelError(f'{self.mcap_path}: MCAP file has no summary section')
         self.topics = {c.topic: summary.schemas[c.schema_id].name
@@ -197,10 +200,24 @@ class BagReader:
         """The scenario YAML the run was made from, or None."""
         return self.metadata.get(RUN_METADATA, {}).get('scenario')
 
+    def _open(self):
+        try:
+            return open(self.mcap_path, 'rb')
+        except OSError as exc:
+            raise RefuelError(f'{self.mcap_path}: cannot read: {exc.strerror}') from None
+
     def raw_messages(self, topics=None):
         """Yield (topic, log_time_ns, cdr_bytes) in log-time order."""
-        with open(self.mcap_path, 'rb') as f:
-            for _, channel, message in make_reader(f).iter_messages(topics=topics):
+        with self._open() as f:
+            records = make_reader(f).iter_messages(topics=topics)
+            while True:
+                try:
+                    _, channel, message = next(records)
+                except StopIteration:
+                    return
+                except Exception as exc:  # noqa: BLE001 - a damaged chunk mid-file
+                    raise RefuelError(f'{self.mcap_path}: damaged data ({type(exc).__name__}:'
+                                      f' {str(exc)[:80]})') from None
                 yield channel.topic, message.log_time, message.data
 
     def messages(self, topics=None):
