@@ -31,3 +31,18 @@ def ros_context(ros_domain):
     rclpy.init(context=context, domain_id=ros_domain)
     yield context
     rclpy.try_shutdown(context=context)
+
+
+@pytest.fixture
+def harness(ros_context):
+    """harness(**params): a sim_node under test with a probe (test/ros_harness.py), closed
+    after the test."""
+    from ros_harness import Harness
+    made = []
+
+    def make(**params):
+        made.append(Harness(ros_context, **params))
+        return made[-1]
+    yield make
+    for h in made:
+        h.close()

@@ -87,14 +87,19 @@ def corpus(tmp_path_factory):
     for name, data in BYTE_CASES.items():
         paths[name] = root / f'{name}.yaml'
         paths[name].write_bytes(data)
-    paths['fifo'] = root / 'fifo.yaml'
-    os.mkfifo(paths['fifo'])
-    paths['dev_zero'] = root / 'zero.yaml'
-    paths['dev_zero'].symlink_to('/dev/zero')
-    paths['directory'] = root / 'dir.yaml'
-    paths['directory'].mkdir()
+    paths.update(_special_files(root, '.yaml'))
     paths['missing'] = root / 'missing.yaml'
     return paths
+
+
+def _special_files(root, suffix):
+    """A FIFO (reading it blocks), a link to /dev/zero (never ends), a directory."""
+    made = {'fifo': root / f'fifo{suffix}', 'dev_zero': root / f'zero{suffix}',
+            'directory': root / f'dir{suffix}'}
+    os.mkfifo(made['fifo'])
+    made['dev_zero'].symlink_to('/dev/zero')
+    made['directory'].mkdir()
+    return made
 
 
 def _check(case, proc, out, elapsed):
@@ -190,13 +195,8 @@ def bad_logs(tmp_path_factory):
     for name, data in made.items():
         paths[name] = root / name
         paths[name].write_bytes(data)
-    paths['fifo.mcap'] = root / 'fifo.mcap'
-    os.mkfifo(paths['fifo.mcap'])
-    paths['zero.mcap'] = root / 'zero.mcap'
-    paths['zero.mcap'].symlink_to('/dev/zero')
-    paths['dir_of_junk'] = root / 'dir_of_junk'
-    paths['dir_of_junk'].mkdir()
-    (paths['dir_of_junk'] / 'x_0.mcap').write_bytes(os.urandom(3000))
+    paths.update(_special_files(root, '.mcap'))
+    (paths['directory'] / 'x_0.mcap').write_bytes(os.urandom(3000))  # a log dir of junk
     return paths
 
 

@@ -22,18 +22,6 @@ pytestmark = pytest.mark.ros
 
 
 @pytest.fixture
-def harness(ros_context):
-    made = []
-
-    def make(**params):
-        made.append(Harness(ros_context, **params))
-        return made[-1]
-    yield make
-    for h in made:
-        h.close()
-
-
-@pytest.fixture
 def still_scenario(tmp_path):
     """No orbit, no flow, at rest: ω(t) = I⁻¹ τ t exactly for a torque on a principal axis."""
     data = yaml.safe_load(open(load_scenario('oe_astro_nextsat').source))

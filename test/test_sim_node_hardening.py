@@ -11,23 +11,11 @@ from geometry_msgs.msg import Vector3Stamped  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
 
-from ros_harness import Harness, finite  # noqa: E402
+from ros_harness import finite  # noqa: E402
 from ros_harness import vector_stamped as torque_msg  # noqa: E402
 from test_input_extremes import EXTREMES, _magnitude  # noqa: E402
 
 pytestmark = pytest.mark.ros
-
-
-@pytest.fixture
-def harness(ros_context):
-    made = []
-
-    def make(**params):
-        made.append(Harness(ros_context, **params))
-        return made[-1]
-    yield make
-    for h in made:
-        h.close()
 
 
 def _norm(v):
