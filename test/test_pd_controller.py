@@ -48,3 +48,49 @@ def test_controller_closes_the_loop_with_sim_node_in_lockstep(ros_context):
         executor.shutdown()
         controller.destroy_node()
         sim.destroy_node()
+
+
+def test_controller_ignores_states_it_cannot_use(ros_context):
+    """NaN, zero and huge attitudes or rates from anyone on the domain: no non-finite torque
+    is ever published and the controller keeps running."""
+    from geometry_msgs.msg import QuaternionStamped, Vector3Stamped
+    from rclpy.node import Node
+    controller = PdController(context=ros_context)
+    probe = Node('pd_probe', context=ros_context)
+    torques = []
+    probe.create_subscription(Vector3Stamped, 'refuel/control_torque', torques.append, 100)
+    att = probe.create_publisher(QuaternionStamped, 'refuel/attitude', 100)
+    rate = probe.create_publisher(Vector3Stamped, 'refuel/angular_velocity', 100)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(controller)
+    executor.add_node(probe)
+
+    def spin_until(predicate):
+        deadline = time.monotonic() + 30
+        while not predicate():
+            assert time.monotonic() < deadline
+            executor.spin_once(timeout_sec=0.01)
+    try:
+        spin_until(lambda: att.get_subscription_count() and rate.get_subscription_count()
+                   and controller.pub.get_subscription_count())
+        bad = [(math.nan, 0, 0, 1), (0, 0, 0, 0), (math.inf, 0, 0, 1)]
+        for x, y, z, w in bad + [(0, 0, 0, 1), (1e308, 1e308, 0, 0)]:
+            msg = QuaternionStamped()
+            msg.quaternion.x, msg.quaternion.y, msg.quaternion.z, msg.quaternion.w = \
+                map(float, (x, y, z, w))
+            att.publish(msg)
+        half = math.sqrt(0.5)  # the last one, normalised without overflow, as (w, x, y, z)
+        spin_until(lambda: controller.attitude == pytest.approx((0.0, half, half, 0.0)))
+        assert controller.ignored == len(bad) and controller.target == (1.0, 0.0, 0.0, 0.0)
+        for values in [(math.nan, 0.0, 0.0), (0.1, -0.2, 0.3), (1e308, -1e308, 0.0)]:
+            msg = Vector3Stamped()
+            msg.vector.x, msg.vector.y, msg.vector.z = values
+            rate.publish(msg)
+        spin_until(lambda: controller.ignored == len(bad) + 2)  # and two of the rates
+        spin_until(lambda: len(torques) >= 1)  # the one usable rate was answered
+        assert all(math.isfinite(c) for m in torques for c in (m.vector.x, m.vector.y,
+                                                               m.vector.z))
+    finally:
+        executor.shutdown()
+        probe.destroy_node()
+        controller.destroy_node()

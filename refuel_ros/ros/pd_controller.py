@@ -17,7 +17,8 @@ from geometry_msgs.msg import QuaternionStamped, Vector3Stamped
 from rcl_interfaces.msg import ParameterDescriptor
 
 from ..messages import ANGULAR_VELOCITY, ATTITUDE, CONTROL_TORQUE
-from .lifetime import run_node, spin
+from ..errors import RefuelError
+from .lifetime import CallbackGuard, declare, run_node, spin
 
 
 def pd_torque(q, q_target, omega, kp, kd):
@@ -39,39 +40,68 @@ class PdController(Node):
 
     def __init__(self, **kwargs):
         super().__init__('pd_controller', **kwargs)
-        self.declare_parameter('kp', 2.0, ParameterDescriptor(description='N·m per rad'))
-        self.declare_parameter('kd', 200.0, ParameterDescriptor(description='N·m per rad/s'))
-        self.declare_parameter('hold_initial', True, ParameterDescriptor(
+        declare(self, 'kp', 2.0, ParameterDescriptor(description='N·m per rad'))
+        declare(self, 'kd', 200.0, ParameterDescriptor(description='N·m per rad/s'))
+        declare(self, 'hold_initial', True, ParameterDescriptor(
             description='hold the first attitude received (else target_xyzw)'))
-        self.declare_parameter('target_xyzw', [0.0, 0.0, 0.0, 1.0], ParameterDescriptor(
+        declare(self, 'target_xyzw', [0.0, 0.0, 0.0, 1.0], ParameterDescriptor(
             description='target attitude of stack w.r.t. eci, x y z w'))
         self.target = None
         if not self.get_parameter('hold_initial').value:
-            x, y, z, w = self.get_parameter('target_xyzw').value
-            norm = math.sqrt(x * x + y * y + z * z + w * w)
-            self.target = (w / norm, x / norm, y / norm, z / norm)
+            self.target = _unit_wxyz(self.get_parameter('target_xyzw').value)
         self.attitude = None
+        self.ignored = 0  # state messages with non-finite or zero values, not acted on
+        guard = CallbackGuard(self)
         self.pub = self.create_publisher(Vector3Stamped, CONTROL_TORQUE, 10)
-        self.create_subscription(QuaternionStamped, ATTITUDE, self._on_attitude, 10)
-        self.create_subscription(Vector3Stamped, ANGULAR_VELOCITY, self._on_rate, 10)
+        self.create_subscription(QuaternionStamped, ATTITUDE, guard(self._on_attitude), 10)
+        self.create_subscription(Vector3Stamped, ANGULAR_VELOCITY, guard(self._on_rate), 10)
 
     def _on_attitude(self, msg):
         q = msg.quaternion
-        self.attitude = (q.w, q.x, q.y, q.z)
+        attitude = (q.w, q.x, q.y, q.z)
+        big = max(abs(c) for c in attitude)  # scaled first: no overflow in the norm
+        if not all(math.isfinite(c) for c in attitude) or big == 0.0:
+            self._ignore('attitude', attitude)
+            return
+        scaled = tuple(c / big for c in attitude)
+        norm = math.sqrt(sum(c * c for c in scaled))
+        self.attitude = tuple(c / norm for c in scaled)
         if self.target is None:
             self.target = self.attitude
+
+    def _ignore(self, what, values):
+        self.ignored += 1
+        self.get_logger().warning(f'{what} {values} is not a usable state; ignored '
+                                  f'({self.ignored} so far)', throttle_duration_sec=2.0)
 
     def _on_rate(self, msg):
         if self.attitude is None:
             return
         omega = (msg.vector.x, msg.vector.y, msg.vector.z)
+        if not all(math.isfinite(c) for c in omega):
+            self._ignore('angular velocity', omega)
+            return
         torque = pd_torque(self.attitude, self.target, omega,
                            self.get_parameter('kp').value, self.get_parameter('kd').value)
+        if not all(math.isfinite(c) for c in torque):  # e.g. kd × 1e308 rad/s
+            self._ignore('angular velocity (its torque overflows)', omega)
+            return
         out = Vector3Stamped()
         out.header.stamp = msg.header.stamp  # answers this step (lockstep)
         out.header.frame_id = 'stack'
         out.vector.x, out.vector.y, out.vector.z = torque
         self.pub.publish(out)
+
+
+def _unit_wxyz(xyzw):
+    """(w, x, y, z) of unit length from a target_xyzw parameter, or RefuelError."""
+    if len(xyzw) != 4 or not all(math.isfinite(c) for c in xyzw):
+        raise RefuelError(f'target_xyzw must be 4 finite numbers x, y, z, w; got {list(xyzw)}')
+    x, y, z, w = xyzw
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    if norm == 0.0:
+        raise RefuelError('target_xyzw must not be the zero quaternion')
+    return (w / norm, x / norm, y / norm, z / norm)
 
 
 def main(args=None):
