@@ -156,6 +156,8 @@ class RecorderNode(Node):
 
     def close(self):
         """Finalise the log (summary, metadata.yaml), with the loss counts in custom_data."""
+        if self.bag.failed is not None:  # already said once, by the fatal line
+            return
         lost = sum(self.lost.values())
         self.bag.custom_data['messages_lost'] = str(lost)
         self.bag.custom_data.update({f'messages_lost {n}': str(c) for n, c in self.lost.items()})
