@@ -1,5 +1,6 @@
 """sim_node in its own process under faults a user meets: a twin of the same name, a disk that
 fills up, a log directory that cannot be made, and Ctrl-C pressed twice."""
+import os
 import resource
 import signal
 import subprocess
@@ -143,3 +144,27 @@ def test_a_huge_description_is_cut_short_in_the_start_line(ros_domain, tmp_path)
     assert proc.returncode == 0, out[:2000]
     start = next(line for line in out.splitlines() if 'scenario trmm_100' in line)
     assert len(start) < 400 and '…' in start
+
+
+def test_a_full_disk_stops_recorder_node_with_one_line(ros_domain, tmp_path):
+    log = tmp_path / 'rec'
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_domain))
+
+    def small_disk():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (1 << 18, 1 << 18))
+    recorder = subprocess.Popen(
+        [os.path.join(os.path.dirname(sys.executable), 'recorder_node'), '--ros-args',
+         '-p', f'output:={log}', '-p', 'discovery_period_s:=0.1'], env=env,
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, preexec_fn=small_disk)
+    sim = _start(ros_domain, '-p', 'real_time_factor:=0.0', '-p', 'name_check_s:=0.0',
+                 '-p', 'status_period_s:=0.0')
+    try:
+        out, _ = recorder.communicate(timeout=120)  # it stops by itself when the disk is full
+    finally:
+        sim.send_signal(signal.SIGINT)
+        sim.communicate(timeout=30)
+    assert recorder.returncode == 2, out
+    fatal = [line for line in out.splitlines() if '[FATAL]' in line]
+    assert len(fatal) == 1 and 'writing failed: File too large' in fatal[0], out
+    assert 'finalised' not in out and 'Traceback' not in out
+    assert repair(log) > 0
