@@ -34,10 +34,10 @@ setup(
     entry_points={
         'console_scripts': [
             'refuel = refuel_ros.cli:main',
-            'sim_node = refuel_ros.ros.sim_node:main',
-            'recorder_node = refuel_ros.ros.recorder_node:main',
-            'replay_node = refuel_ros.ros.replay_node:main',
-            'pd_controller = refuel_ros.ros.pd_controller:main',
+            'sim_node = refuel_ros.ros.entry:sim_node',
+            'recorder_node = refuel_ros.ros.entry:recorder_node',
+            'replay_node = refuel_ros.ros.entry:replay_node',
+            'pd_controller = refuel_ros.ros.entry:pd_controller',
         ],
     },
 )

@@ -5,6 +5,7 @@ import resource
 import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -168,3 +169,26 @@ def test_a_full_disk_stops_recorder_node_with_one_line(ros_domain, tmp_path):
     assert len(fatal) == 1 and 'writing failed: File too large' in fatal[0], out
     assert 'finalised' not in out and 'Traceback' not in out
     assert repair(log) > 0
+
+
+def _loading_rcl(pid):
+    """True once librcl is mapped: entry.py installs the signal flag before it imports the
+    node, so from here on the node is importing or being built, not yet running."""
+    with open(f'/proc/{pid}/maps') as f:
+        return any('librcl.so' in line for line in f)
+
+
+def test_ctrl_c_during_start_up_stops_the_node(ros_domain, tmp_path):
+    """The flag handler is in place before rclpy and the node are imported (about a second):
+    a Ctrl-C then is not lost (it was: the node ran on to its duration); the node stops as
+    soon as it is built, with status 0 and its log finished."""
+    log = tmp_path / 'rec'
+    proc = _start(ros_domain, '-p', 'duration_s:=100000.0', '-p', f'record:={log}',
+                  '-p', 'name_check_s:=0.0')
+    deadline = time.monotonic() + 30
+    while not _loading_rcl(proc.pid):
+        assert time.monotonic() < deadline and proc.poll() is None
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 0 and 'Traceback' not in out, out
+    assert BagReader(log).counts['/clock'] >= 1  # step 0, finalised

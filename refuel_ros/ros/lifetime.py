@@ -1,6 +1,5 @@
 """What every refuel_ros node's main() does around its loop (ros2/examples style)."""
 import functools
-import signal
 import sys
 import traceback
 
@@ -10,47 +9,19 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
 from ..errors import RefuelError
+from .stopping import Signals
 
 
-class Signals:
-    """SIGINT/SIGTERM as a flag the main loop polls, instead of rclpy's handlers.
-
-    rclpy's handlers shut the context down from a thread of their own, concurrently with
-    whatever the main thread is doing in rcl (a publish, a serialisation): that race crashed
-    the node with SIGSEGV (about 1 in 27 Ctrl-C's), and a second signal raised
-    KeyboardInterrupt in the middle of finalising a log. Here a signal only sets a flag; the
-    loop returns, and the main thread finalises, destroys and shuts down alone. A signal
-    during finalising is counted, not raised: the log is always finished.
-    """
-
-    def __init__(self):
-        self.count = 0
-        self.finalising = False
-
-    def install(self):
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, self._on_signal)
-        return self
-
-    def _on_signal(self, signum, frame):
-        self.count += 1
-        if self.finalising:
-            print(f'{signal.Signals(signum).name} while finalising: finishing the log first',
-                  file=sys.stderr, flush=True)
-
-    def __call__(self):
-        """True once a stop was asked for."""
-        return self.count > 0
-
-
-def run_node(name, make_node, loop, args=None):
+def run_node(name, make_node, loop, args=None, signals=None):
     """rclpy.init, build the node, run loop(node, stopping) until it returns or stopping()
-    turns true (a signal), then close() (if the node has one), destroy and shut down.
+    turns true (a signal; ``signals`` as installed by entry.py), then close() (if the node
+    has one), destroy and shut down.
 
     Returns the exit status: 0; 2 for a RefuelError (one fatal line, no traceback); the
     node's ``exit_code`` if it set one; 130 when a second signal came while finalising (the
     log is finished all the same)."""
-    signals = Signals().install()  # before init: a Ctrl-C during start-up stops it too
+    if signals is None:  # entry.py installs them before the heavy imports
+        signals = Signals().install()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     code = 0

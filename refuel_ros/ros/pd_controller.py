@@ -104,5 +104,5 @@ def _unit_wxyz(xyzw):
     return (w / norm, x / norm, y / norm, z / norm)
 
 
-def main(args=None):
-    return run_node('pd_controller', PdController, spin, args)
+def main(args=None, signals=None):
+    return run_node('pd_controller', PdController, spin, args, signals)

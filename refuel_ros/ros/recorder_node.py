@@ -166,5 +166,5 @@ class RecorderNode(Node):
             f', {lost} lost in the middleware before recording' if lost else ''))
 
 
-def main(args=None):
-    return run_node('recorder_node', RecorderNode, spin, args)
+def main(args=None, signals=None):
+    return run_node('recorder_node', RecorderNode, spin, args, signals)

@@ -123,5 +123,5 @@ def _loop(node, stopping):
         executor.spin_once(timeout_sec=min(node.tick(), 0.05))
 
 
-def main(args=None):
-    return run_node('replay_node', ReplayNode, _loop, args)
+def main(args=None, signals=None):
+    return run_node('replay_node', ReplayNode, _loop, args, signals)

@@ -511,5 +511,5 @@ def _loop(node, stopping):
         node.spin_once(executor)
 
 
-def main(args=None):
-    return run_node('sim_node', SimNode, _loop, args)
+def main(args=None, signals=None):
+    return run_node('sim_node', SimNode, _loop, args, signals)

@@ -1,0 +1,30 @@
+"""Console entry points of the nodes (setup.py, scripts/).
+
+The signal flag is installed before anything heavy is imported: importing rclpy, numpy and
+the node takes about a second, and a Ctrl-C in that second used to be lost (the node then ran
+on to its duration). A signal now seen at any time after this line stops the node cleanly.
+"""
+import importlib
+
+from .stopping import Signals
+
+
+def _run(module):
+    signals = Signals().install()
+    return importlib.import_module(f'refuel_ros.ros.{module}').main(signals=signals)
+
+
+def sim_node():
+    return _run('sim_node')
+
+
+def recorder_node():
+    return _run('recorder_node')
+
+
+def replay_node():
+    return _run('replay_node')
+
+
+def pd_controller():
+    return _run('pd_controller')
