@@ -37,6 +37,7 @@ RATE_MAX = 20.0  # rad/s per axis of the initial angular velocity (about 190 rpm
 FLOW_MAX = 1e4  # kg/s (a Saturn V F-1 engine burned 2.6e3 kg/s)
 THRUST_MAX = 1e7  # N
 TIME_MAX = 1e9  # s, thruster schedule times (31 years)
+AREA_PER_MASS_MAX = 1e3  # m²/kg of a body's largest face (solar sails flown: 3 to 15 m²/kg)
 # Loading: a scenario is a small hand-written file.
 FILE_MAX_BYTES = 256 << 10  # the mission files are 3 kB; PyYAML parses about 100 kB/s
 NODES_MAX = 100_000  # YAML nodes after alias expansion (a "billion laughs" file has 1e9)
@@ -309,10 +310,25 @@ def _bodies(top):
         shape = _shape(sec.section('shape'))
         position = sec.vector('position')
         specular, diffuse = _optical(sec.section('optical', {}))
+        if _largest_face(shape) > AREA_PER_MASS_MAX * mass:
+            sec.fail(f'{_largest_face(shape):.3g} m² of face for {mass:g} kg is '
+                     f'{_largest_face(shape) / mass:.3g} m²/kg; at most {AREA_PER_MASS_MAX:g} '
+                     'm²/kg (lighter than any sail: drag and radiation would tear it away)',
+                     'mass')
         sec.done()
         body = Body(name, mass, shape, position, specular, diffuse)
         bodies.append(body)
     return tuple(bodies)
+
+
+def _largest_face(shape):
+    """Largest projected area (m²) of a body shape."""
+    if shape.kind == 'box':
+        a, b, _ = sorted(shape.size, reverse=True)
+        return a * b
+    if shape.kind == 'cylinder':
+        return max(2.0 * shape.radius * shape.length, math.pi * shape.radius ** 2)
+    return 0.0
 
 
 def _optical(sec):

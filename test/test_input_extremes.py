@@ -84,10 +84,97 @@ def test_state_that_leaves_floating_point_stops_the_run_with_a_clear_error():
     """ω ≈ 1e200 rad/s passes every input check (finite) but ω × Iω overflows in one step."""
     sim = Simulator(two_tank())
     sim.set_state(omega=(1e200, 1e200, 0.0))
-    with pytest.raises(SimulationError, match='left floating point after t = 0 s'):
+    with pytest.raises(SimulationError, match='after t = 0 s: q_w, q_x, q_y not finite'):
         sim.step(0.01)
+    assert sim.t == 0.0 and sim.omega[0] == 1e200  # the last finite state is kept
     sim = Simulator(two_tank())
     sim.set_state(omega=(1e200, 1e200, 0.0))
-    with pytest.raises(SimulationError, match='nothing non-finite is written'):
+    with pytest.raises(SimulationError, match='nothing past this point is written'):
         sim.advance(10.0, 1.0)
-    assert sim.t == 0.0 and all(math.isfinite(c) for c in sim.omega)  # the last finite state
+    assert sim.t == 0.0 and all(math.isfinite(c) for c in sim.omega)
+
+
+def _feather(data):
+    """1 g bodies 1 km on a side, in drag at 100 km (found by the adversarial review)."""
+    for body in data['bodies']:
+        body.update(mass=1e-3, shape={'type': 'box', 'size': [1000.0] * 3})
+    data['bodies'][0]['position'], data['bodies'][1]['position'] = [-500, 0, 0], [500, 0, 0]
+    data['tanks'][0].update(capacity=1e-3, fuel=1e-3)
+    data['tanks'][1].update(capacity=1e-3, fuel=0.0)
+    data['transfer'].update(rate=0.0, max_rate=1e4, amount=1e-3)
+    data['orbit'] = {'altitude': 100e3, 'inclination_deg': 35.0}
+    data['environment'] = {'gravity_gradient': True, 'drag': {'cd': 10.0}, 'srp': True}
+    return data
+
+
+def _blowtorch(data):
+    """Inside every validated range, yet no spacecraft: 1 kg bodies 1 km apart, and a 10 MN
+    thruster on a 1 km lever arm firing for ever (its own reaction spins the stack up)."""
+    for body in data['bodies']:
+        body.update(mass=1.0, shape={'type': 'box', 'size': [1.0] * 3})
+    data['bodies'][0]['position'], data['bodies'][1]['position'] = [-500, 0, 0], [500, 0, 0]
+    for tank in data['tanks']:
+        tank.update(model='point', position=[0.0, 0.0, 0.0])
+    data['tanks'][0].update(capacity=1.0, fuel=1.0)
+    data['tanks'][1].update(capacity=1.0, fuel=0.0)
+    data['transfer'].update(rate=0.0, max_rate=1e4, amount=1.0)
+    data['environment']['plume'] = True
+    data['thrusters'] = [{'name': 't', 'body': data['bodies'][0]['name'],
+                          'position': [-1000, 1000, 0], 'direction': [0, -1, 0],
+                          'thrust': 1e7, 'exponent': 0.0, 'schedule': [[0, 1e9]]}]
+    return data
+
+
+def _trmm():
+    import yaml
+
+    from refuel_ros.scenario import load_scenario
+    return yaml.safe_load(open(load_scenario('trmm_100').source))
+
+
+def test_a_body_lighter_than_any_sail_is_refused():
+    import yaml
+
+    from refuel_ros.errors import ScenarioError
+    from refuel_ros.scenario import parse_scenario
+    with pytest.raises(ScenarioError, match=r'bodies\[0\].mass: .* at most 1000 m²/kg'):
+        parse_scenario(yaml.safe_dump(_feather(_trmm())), '<feather>')
+
+
+def test_a_state_no_spacecraft_reaches_stops_the_run_in_bounded_time():
+    import time
+
+    import yaml
+
+    from refuel_ros.dynamics.simulator import OMEGA_LIMIT
+    from refuel_ros.scenario import parse_scenario
+    scenario = parse_scenario(yaml.safe_dump(_blowtorch(_trmm())), '<blowtorch>')
+    start = time.monotonic()
+    sim = Simulator(scenario)
+    with pytest.raises(SimulationError, match=f'beyond {OMEGA_LIMIT:g} rad/s'):
+        for _ in range(10000):
+            sim.step(0.01)
+    assert max(abs(w) for w in sim.omega) <= OMEGA_LIMIT  # the last good state is kept
+    with pytest.raises(SimulationError, match=f'beyond {OMEGA_LIMIT:g} rad/s'):
+        Simulator(scenario).advance(100.0, 1.0)
+    assert time.monotonic() - start < 60.0  # adaptive steps used to shrink for ever
+
+
+def test_an_orbit_that_decays_into_the_ground_stops_the_run():
+    from refuel_ros.environment.orbit import R_EARTH
+    sim = Simulator(_orbiting_two_tank())
+    r, v = sim._state[8:11], sim._state[11:14]
+    sim._state = sim._state[:8] + tuple(c * (R_EARTH + 10.0) / math.sqrt(
+        sum(x * x for x in r)) for c in r) + tuple(-c for c in v)  # 10 m up, flying down
+    with pytest.raises(SimulationError, match='the orbit reached the ground'):
+        for _ in range(1000):
+            sim.step(0.01)
+
+
+def _orbiting_two_tank():
+    import yaml
+
+    from refuel_ros.scenario import parse_scenario
+    data = _trmm()
+    data['environment'] = {}
+    return parse_scenario(yaml.safe_dump(data), '<orbit only>')

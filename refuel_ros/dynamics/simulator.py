@@ -20,7 +20,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ..environment.model import Environment
-from ..environment.orbit import elements_to_state, gravity, lvlh_rows, lvlh_to_eci
+from ..environment.orbit import (
+    R_EARTH, elements_to_state, gravity, lvlh_rows, lvlh_to_eci)
 from ..errors import InputError, SimulationError
 from .eom import InertiaPolynomial, rates, rk4_step
 from .mass import TransferInertia
@@ -31,6 +32,11 @@ from .rotation import (
 from .stack import FlowLimits, mass_model
 
 ZERO = (0.0, 0.0, 0.0)
+# Beyond these the state is no spacecraft's: the run stops with a SimulationError rather than
+# integrate into overflow (or, adaptively, shrink its step for ever).
+OMEGA_LIMIT = 1e3  # rad/s, any axis (about 10 000 rpm)
+ORBIT_RADIUS_MAX = 1e9  # m (the Moon is at 3.8e8)
+ARITHMETIC = (ZeroDivisionError, OverflowError, ValueError)  # from math on absurd values
 
 
 def _finite_vector(value, what, size=3):
@@ -195,20 +201,23 @@ class Simulator:
         before = self.t, self._state
         t_end = self.t + dt
         remaining = dt
-        while remaining > 1e-12 * dt:
-            rate = self.flow_rate
-            t_hit = self.limits.time_to_bound(rate, self.transferred)
-            h = min(remaining, t_hit)
-            self._rk4(h, rate)
-            self.t += h
-            remaining -= h
-            if t_hit <= h:
-                self._stop_at_bound(rate, t_end - remaining)
-        self.t = t_end
-        total = sum(self._state)
-        if total - total != 0.0:  # NaN or inf somewhere (inf - inf is NaN); one add per value
-            bad, (self.t, self._state) = self._state, before  # keep the last finite state
-            self._non_finite(bad)
+        try:
+            while remaining > 1e-12 * dt:
+                rate = self.flow_rate
+                t_hit = self.limits.time_to_bound(rate, self.transferred)
+                h = min(remaining, t_hit)
+                self._rk4(h, rate)
+                self.t += h
+                remaining -= h
+                if t_hit <= h:
+                    self._stop_at_bound(rate, t_end - remaining)
+            self.t = t_end
+            problem = self._out_of_bounds(self._state)
+        except ARITHMETIC as exc:
+            problem = f'{type(exc).__name__} ({exc})'
+        if problem:
+            self.t, self._state = before  # keep the last good state
+            self._stop(problem, before[0])
 
     def advance(self, duration, sample_period, rtol=1e-10, atol=1e-13):
         """Integrate adaptively (DOP853) for duration s and return the Trajectory sampled every
@@ -268,25 +277,46 @@ class Simulator:
 
     def _ivp_rhs(self, t, y, rate):
         state = tuple(y.tolist())
-        if self.environment is not None:
-            out = self._derivative(t, state, rate)
-        else:
-            inertia, inertia_dot, inverse = self._poly.at(state[7], rate)
-            out = rates(state, inertia, inertia_dot, inverse, self.control_torque) + (rate,)
-        total = sum(state) + sum(out)
-        if total - total != 0.0:  # stop at once: DOP853 would shrink its step for ever
-            self._non_finite(state, t)
+        try:
+            if self.environment is not None:
+                out = self._derivative(t, state, rate)
+            else:
+                inertia, inertia_dot, inverse = self._poly.at(state[7], rate)
+                out = rates(state, inertia, inertia_dot, inverse, self.control_torque) + (rate,)
+        except ARITHMETIC as exc:
+            self._stop(f'{type(exc).__name__} ({exc})', t)
+        total = sum(out)
+        problem = self._out_of_bounds(state) or (
+            'a derivative is not finite' if total - total != 0.0 else None)
+        if problem:  # stop at once: DOP853 would shrink its step for ever
+            self._stop(problem, t)
         return np.array(out)
 
-    def _non_finite(self, state, t=None):
-        t = self.t if t is None else t
-        names = ['q_w', 'q_x', 'q_y', 'q_z', 'omega_x', 'omega_y', 'omega_z', 'transferred',
-                 'r_x', 'r_y', 'r_z', 'v_x', 'v_y', 'v_z']
-        bad = [n for n, v in zip(names, state) if not math.isfinite(v)] or ['a derivative']
+    def _out_of_bounds(self, state):
+        """Why state is no spacecraft's (non-finite, spinning past OMEGA_LIMIT, orbit in the
+        ground or past ORBIT_RADIUS_MAX), or None. A few adds per step."""
+        total = sum(state)
+        if total - total != 0.0:  # NaN or inf somewhere (inf - inf is NaN)
+            names = ['q_w', 'q_x', 'q_y', 'q_z', 'omega_x', 'omega_y', 'omega_z', 'transferred',
+                     'r_x', 'r_y', 'r_z', 'v_x', 'v_y', 'v_z']
+            bad = [n for n, v in zip(names, state) if not math.isfinite(v)]
+            return f'{", ".join(bad[:3])} not finite'
+        w = max(abs(state[4]), abs(state[5]), abs(state[6]))
+        if w > OMEGA_LIMIT:
+            return f'angular rate {w:.3g} rad/s beyond {OMEGA_LIMIT:g} rad/s'
+        if len(state) > 8:
+            r = math.sqrt(state[8] ** 2 + state[9] ** 2 + state[10] ** 2)
+            if r < R_EARTH:
+                return f'the orbit reached the ground (|r| = {r / 1e3:.1f} km)'
+            if r > ORBIT_RADIUS_MAX:
+                return f'the orbit left for deep space (|r| = {r:.3g} m)'
+        return None
+
+    def _stop(self, problem, t):
         raise SimulationError(
-            f'the state left floating point after t = {t:.6g} s ({", ".join(bad[:3])} not '
-            'finite): the scenario or the inputs are beyond what can be integrated; the run '
-            'stops here and nothing non-finite is written')
+            f'the run stops after t = {t:.6g} s: {problem}. The scenario or the inputs are '
+            'beyond what a spacecraft does (check masses against sizes, thrust, drag); '
+            'nothing past this point is written')
 
     def _append(self, samples, t, y, rate):
         for store, value in zip(samples, (t, y, rate, self.control_torque)):
