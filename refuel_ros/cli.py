@@ -46,9 +46,31 @@ def default_duration(scenario):
     return 1.1 * transfer_bounds(scenario)[1] / tr.rate
 
 
+DURATION_MAX = 1e9  # s
+SAMPLES_MAX = 1_000_000  # output samples of one run (each is a dozen messages in a log)
+STEPS_MAX = 100_000_000  # fixed steps of one run (about 40 min here)
+RTOL_RANGE = (1e-13, 1e-2)  # below, DOP853 works under round-off; above, it is no answer
+
+
+def check_run(duration, rate_hz, step, rtol):
+    """RefuelError unless the run's settings are finite and the run is of a bounded size."""
+    if not 0.0 < duration <= DURATION_MAX:
+        raise RefuelError(f'--duration must be in (0, {DURATION_MAX:g}] s, got {duration:g}')
+    if not 0.0 < rate_hz or duration * rate_hz > SAMPLES_MAX:
+        raise RefuelError(f'--rate {rate_hz:g} for {duration:g} s: need a positive rate and '
+                          f'at most {SAMPLES_MAX} samples')
+    if step is not None and (not 0.0 < step or duration / step > STEPS_MAX):
+        raise RefuelError(f'--step {step:g} for {duration:g} s: need a positive step and at '
+                          f'most {STEPS_MAX:g} steps')
+    if not RTOL_RANGE[0] <= rtol <= RTOL_RANGE[1]:
+        raise RefuelError(f'--rtol must be in [{RTOL_RANGE[0]:g}, {RTOL_RANGE[1]:g}], '
+                          f'got {rtol:g}')
+
+
 def run_simulation(sim, duration, rate_hz, step, rtol, progress):
     """Run sim for duration s in chunks (for progress); returns the joined Trajectory."""
     from .dynamics import Trajectory
+    check_run(duration, rate_hz, step, rtol)
     period = 1.0 / rate_hz
     samples = int(round(duration * rate_hz))
     chunks = min(100, max(1, samples))
@@ -103,10 +125,7 @@ def cmd_simulate(args):
     if args.out and os.path.lexists(args.out):  # before the run, not after it
         raise RefuelError(f'{args.out}: already exists; choose a new log directory')
     duration = args.duration if args.duration is not None else default_duration(scenario)
-    if not duration > 0.0 or not args.rate > 0.0:
-        raise RefuelError('--duration and --rate must be positive')
-    if args.step is not None and not args.step > 0.0:
-        raise RefuelError('--step must be positive')
+    check_run(duration, args.rate, args.step, args.rtol)
     sim = Simulator(scenario)
     progress = Progress('simulating')
     start = time.monotonic()
@@ -334,7 +353,7 @@ def main(argv=None):
     try:
         return args.fn(args)
     except RefuelError as exc:
-        print(f'refuel: error: {exc}', file=sys.stderr)
+        print(f'refuel: error: {exc.one_line()}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print('refuel: interrupted', file=sys.stderr)

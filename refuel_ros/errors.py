@@ -4,6 +4,10 @@
 class RefuelError(Exception):
     """A problem with a scenario, a log, a command-line argument or an input value."""
 
+    def one_line(self):
+        """The message as one line (a path or a value may hold a newline)."""
+        return str(self).replace('\r', '\\r').replace('\n', '\\n')
+
 
 class ScenarioError(RefuelError):
     """A scenario file or dictionary that cannot be simulated as written."""

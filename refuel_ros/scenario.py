@@ -42,6 +42,9 @@ AREA_PER_MASS_MAX = 1e3  # m²/kg of a body's largest face (solar sails flown: 3
 FILE_MAX_BYTES = 256 << 10  # the mission files are 3 kB; PyYAML parses about 100 kB/s
 NODES_MAX = 100_000  # YAML nodes after alias expansion (a "billion laughs" file has 1e9)
 SHOW_CHARS = 60  # of a bad value quoted in an error message
+# Names of scenarios, bodies, tanks and thrusters: they go into messages, diagnostics keys and
+# log metadata, so one line and no surprises.
+NAME = re.compile(r'[A-Za-z0-9_][A-Za-z0-9_.+-]{0,63}')
 
 
 @dataclass(frozen=True)
@@ -244,6 +247,15 @@ class _Section:
             self.fail(f'must be one of {", ".join(choices)}; got {_show(value)}', key)
         return value
 
+    def name(self, key):
+        """A name: letters, digits and _ . + - (starting with a letter, digit or _), at most
+        64 characters."""
+        value = self.string(key)
+        if not NAME.fullmatch(value):
+            self.fail(f'must be a name of letters, digits and _ . + - (at most 64), got '
+                      f'{_show(value)}', key)
+        return value
+
     def flag(self, key, default=False):
         value = self.raw(key, default)
         if not isinstance(value, bool):
@@ -266,7 +278,7 @@ class _Section:
         unknown = [k for k in self.data if k not in self.used]
         if not unknown:
             return
-        key = _show(unknown[0]) if not isinstance(unknown[0], str) else unknown[0][:SHOW_CHARS]
+        key = unknown[0] if NAME.fullmatch(str(unknown[0])) else _show(unknown[0])
         hint = f'allowed keys: {", ".join(sorted(map(str, self.used)))}'
         if f'{key}_deg' in self.used:
             hint = f'{_DEG_HINT}: use {key}_deg'
@@ -303,7 +315,7 @@ def _shape(sec):
 def _bodies(top):
     bodies = []
     for sec in top.items('bodies'):
-        name = sec.string('name')
+        name = sec.name('name')
         if name in [b.name for b in bodies]:
             sec.fail(f'duplicate body name {name!r}', 'name')
         mass = sec.number('mass', low=MASS_RANGE[0], high=MASS_RANGE[1], unit='kg')
@@ -345,12 +357,12 @@ def _tanks(top, bodies):
     tanks = []
     by_name = {b.name: b for b in bodies}
     for sec in top.items('tanks'):
-        name = sec.string('name')
+        name = sec.name('name')
         if name in [t.name for t in tanks]:
             sec.fail(f'duplicate tank name {name!r}', 'name')
         body = sec.string('body')
         if body not in by_name:
-            sec.fail(f'no body named {body!r} (bodies: {", ".join(by_name)})', 'body')
+            sec.fail(f'no body named {_show(body)} (bodies: {", ".join(by_name)})', 'body')
         model = sec.string('model', 'point', choices=TANK_MODELS)
         if model == 'uniform':
             position = sec.vector('position', by_name[body].position)
@@ -380,7 +392,7 @@ def _transfer(top, tanks):
     target = sec.string('to')
     for key, name in (('from', source), ('to', target)):
         if name not in names:
-            sec.fail(f'no tank named {name!r} (tanks: {", ".join(names)})', key)
+            sec.fail(f'no tank named {_show(name)} (tanks: {", ".join(names)})', key)
     if source == target:
         sec.fail('a tank cannot transfer to itself', 'to')
     max_rate = sec.number('max_rate', low=0.0, low_open=True, high=FLOW_MAX, unit='kg/s')
@@ -425,7 +437,7 @@ def _epoch(sec):
         try:
             when = datetime.fromisoformat(str(value).replace('Z', '+00:00'))
         except ValueError:
-            sec.fail(f'must be an ISO 8601 UTC time like 2007-04-01T00:00:00Z, got {value!r}',
+            sec.fail(f'must be an ISO 8601 UTC time like 2007-04-01T00:00:00Z, got {_show(value)}',
                      'epoch')
     return when if when.tzinfo else when.replace(tzinfo=timezone.utc)
 
@@ -459,7 +471,7 @@ def _environment(top, orbit):
         inner.done()
         drag = True
     elif not isinstance(drag, bool):
-        sec.fail(f'must be true, false or {{cd: <number>}}, got {drag!r}', 'drag')
+        sec.fail(f'must be true, false or {{cd: <number>}}, got {_show(drag)}', 'drag')
     env = Environment(sec.flag('gravity_gradient'), drag, cd, cd_model, sec.flag('srp'),
                       sec.flag('plume'))
     sec.done()
@@ -479,7 +491,7 @@ def _thrusters(top, bodies, environment):
     for sec in top.items('thrusters'):
         body = sec.string('body')
         if body not in names:
-            sec.fail(f'no body named {body!r} (bodies: {", ".join(names)})', 'body')
+            sec.fail(f'no body named {_show(body)} (bodies: {", ".join(names)})', 'body')
         direction = sec.vector('direction', unit='unit vector, exhaust direction', high=1e3)
         length = math.sqrt(sum(c * c for c in direction))
         if length < 1e-9:
@@ -488,7 +500,7 @@ def _thrusters(top, bodies, environment):
         if not isinstance(schedule, list) or not all(_window(w) for w in schedule):
             sec.fail(f'must be a list of [start_s, end_s] firing windows with 0 <= start < end '
                      f'<= {TIME_MAX:g} s', 'schedule')
-        out.append(Thruster(sec.string('name'), body, sec.vector('position'),
+        out.append(Thruster(sec.name('name'), body, sec.vector('position'),
                             tuple(c / length for c in direction),
                             sec.number('thrust', low=0.0, low_open=True, high=THRUST_MAX,
                                        unit='N'),
@@ -581,11 +593,11 @@ def scenario_from_dict(data, source='<scenario>', text=None):
     """Validate a scenario given as a dictionary (as parsed from YAML)."""
     top = _Section(data, '', source)
     version = top.raw('version')
-    if version != VERSION:
+    if type(version) is not int or version != VERSION:  # True == 1 in Python
         top.fail(f'unsupported version {_show(version)}; this refuel_ros reads version '
                  f'{VERSION}',
                  'version')
-    name = top.string('name')
+    name = top.name('name')
     description = top.raw('description', '')
     if not isinstance(description, str):
         top.fail('must be a string', 'description')
@@ -627,6 +639,8 @@ def _yaml_problem(exc):
     mark = getattr(exc, 'problem_mark', None) or getattr(exc, 'context_mark', None)
     where = f':{mark.line + 1}:{mark.column + 1}' if mark is not None else ''
     problem = getattr(exc, 'problem', None) or getattr(exc, 'context', None) or 'syntax error'
+    if len(problem) > 3 * SHOW_CHARS:  # a problem may quote a tag or a key of any length
+        problem = problem[:3 * SHOW_CHARS - 3] + '...'
     return f'{where}: not valid YAML: {problem}'
 
 
@@ -646,7 +660,7 @@ def load_scenario(name_or_path=DEFAULT_SCENARIO):
     if path.suffix not in ('.yaml', '.yml') and not path.is_file():
         path = scenario_dir() / f'{name_or_path}.yaml'
         if not path.is_file():
-            raise ScenarioError(f'no built-in scenario {name_or_path!r}; choose one of '
+            raise ScenarioError(f'no built-in scenario {_show(str(name_or_path))}; choose one of '
                                 f'{", ".join(builtin_names())} or give a path to a .yaml file')
     return parse_scenario(read_text_file(path), str(path))
 

@@ -208,3 +208,37 @@ def test_commands_refuse_files_that_are_not_logs_in_one_line(bad_logs):
     for case, (proc, out, elapsed) in sorted(_run_all(commands).items()):
         line = _check(case, proc, out, elapsed)
         assert line.startswith('refuel: error: '), f'{case}: {line}'
+
+
+@pytest.mark.parametrize('args, expected', [
+    (['--duration', 'inf'], '--duration must be in (0, 1e+09] s'),
+    (['--duration', '1e308'], '--duration must be in (0, 1e+09] s'),
+    (['--rate', '1e9', '--duration', '10'], 'at most 1000000 samples'),
+    (['--step', '1e-300', '--duration', '1'], 'at most 1e+08 steps'),
+    (['--rtol', 'inf'], '--rtol must be in'),
+    (['--step', 'nan'], 'need a positive step'),
+])
+def test_absurd_run_settings_are_one_line(args, expected):
+    proc = subprocess.run([sys.executable, '-m', 'refuel_ros', 'simulate', 'trmm_100', *args],
+                          capture_output=True, text=True, timeout=BOUND_S)
+    assert proc.returncode == 2 and proc.stdout == '', proc.stdout + proc.stderr
+    assert proc.stderr.count('\n') == 1 and expected in proc.stderr, proc.stderr
+
+
+@pytest.mark.parametrize('edit, expected', [
+    (lambda d: d['bodies'][0].update(name=f'servicer\n{SECRET}\nx'),
+     'bodies[0].name: must be a name'),
+    (lambda d: d['attitude'].update({f'bad\n{SECRET}\nkey': 1}), "attitude.'bad\\n"),
+    (lambda d: d['orbit'].update(epoch='x' * 200000), "orbit.epoch: must be an ISO 8601"),
+    (lambda d: d['environment'].update(drag=[SECRET] * 5000), 'environment.drag: must be'),
+    (lambda d: d['bodies'][0].update(name='b' * 200000), 'bodies[0].name: must be a name'),
+    (lambda d: d.update(version=True), 'version: unsupported version True'),
+])
+def test_bad_values_are_quoted_short_on_one_line(tmp_path, edit, expected):
+    """A bad value is quoted so the user can find it, escaped and cut to 60 characters."""
+    path = tmp_path / 'bad.yaml'
+    path.write_text(_edited(edit))
+    proc = subprocess.run([sys.executable, '-m', 'refuel_ros', 'simulate', str(path)],
+                          capture_output=True, text=True, timeout=BOUND_S)
+    assert proc.returncode == 2 and proc.stderr.count('\n') == 1, proc.stderr[:500]
+    assert expected in proc.stderr and len(proc.stderr) < 500  # quoted, cut short

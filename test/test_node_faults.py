@@ -192,3 +192,13 @@ def test_ctrl_c_during_start_up_stops_the_node(ros_domain, tmp_path):
     out, _ = proc.communicate(timeout=60)
     assert proc.returncode == 0 and 'Traceback' not in out, out
     assert BagReader(log).counts['/clock'] >= 1  # step 0, finalised
+
+
+@pytest.mark.parametrize('ros_args', [['-p', 'record:='], ['-r', 'bad'], ['-p']])
+def test_malformed_ros_arguments_end_without_a_traceback(ros_domain, ros_args):
+    proc = _start(ros_domain, *ros_args)
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 2 and 'Traceback' not in out, out
+    fatal = [line for line in out.splitlines() if '[FATAL]' in line]
+    assert len(fatal) == 1 and 'bad ROS arguments' in fatal[0]
+    assert len(out.strip().splitlines()) <= 3  # rcl's own ERROR/WARN lines come first

@@ -22,18 +22,24 @@ def run_node(name, make_node, loop, args=None, signals=None):
     log is finished all the same)."""
     if signals is None:  # entry.py installs them before the heavy imports
         signals = Signals().install()
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:  # noqa: BLE001 - RCLError: malformed --ros-args
+        text = ' '.join(str(exc).split())
+        print(f'[FATAL] [{name}]: bad ROS arguments: {text[:300]}', file=sys.stderr)
+        return 2
     node = None
     code = 0
     try:
         node = make_node()
         loop(node, signals)
     except RefuelError as exc:
-        rclpy.logging.get_logger(name).fatal(str(exc))
+        rclpy.logging.get_logger(name).fatal(exc.one_line())
         code = 2
     except Exception as exc:  # noqa: BLE001 - a bug: one line (traceback at debug level)
         logger = rclpy.logging.get_logger(name)
-        logger.fatal(f'internal error, please report: {type(exc).__name__}: {exc}')
+        text = ' '.join(str(exc).split())[:300]
+        logger.fatal(f'internal error, please report: {type(exc).__name__}: {text}')
         logger.debug(traceback.format_exc())
         code = 1
     finally:
