@@ -18,9 +18,12 @@ pytest.importorskip('rclpy')
 pytestmark = pytest.mark.ros
 
 
-def test_a_second_node_of_the_same_name_refuses_to_run(ros_domain):
-    first = _start(ros_domain, '-p', 'real_time_factor:=1.0', '-p', 'name_check_s:=0.0',
-                   '-p', 'status_period_s:=0.2')
+@pytest.mark.parametrize('first_window', ['0.0', '120.0'])
+def test_a_second_node_of_the_same_name_refuses_to_run(ros_domain, first_window):
+    """The newer of two same-named nodes stops, also while the older one is still in its own
+    check window (the older then hears the newer's age on /diagnostics and stays)."""
+    first = _start(ros_domain, '-p', 'real_time_factor:=1.0', '-p',
+                   f'name_check_s:={first_window}', '-p', 'status_period_s:=0.2')
     try:
         _wait_for_line(first, 'moved')  # stepping and publishing
         # A long window: discovery of a running peer takes seconds on a loaded machine.
@@ -34,10 +37,12 @@ def test_a_second_node_of_the_same_name_refuses_to_run(ros_domain):
                          '-p', 'duration_s:=0.5', '-p', 'real_time_factor:=0.0')
         out, _ = renamed.communicate(timeout=60)
         assert renamed.returncode == 0, out
+        _wait_for_line(first, 'moved')
+        assert first.poll() is None  # the older one runs on
     finally:
         first.send_signal(signal.SIGINT)
-        first.communicate(timeout=30)
-    assert first.returncode == 0
+        out, _ = first.communicate(timeout=30)
+    assert first.returncode == 0, out
 
 
 def test_a_full_disk_ends_the_recording_not_the_run(ros_domain, tmp_path):

@@ -10,6 +10,8 @@ blocking the subscription that ends it.
 """
 import copy
 import math
+import os
+import random
 import time
 
 from rclpy.clock import Clock, ClockType
@@ -110,6 +112,7 @@ class SimNode(Node):
         if p['state_reliability'] not in ('reliable', 'best_effort'):
             raise RefuelError('state_reliability must be reliable or best_effort')
         self.scenario = load_scenario(p['scenario'])
+        self.status_name = f'refuel_ros: {self.get_fully_qualified_name()}'
         self.name_check = NameCheck(self, p['name_check_s'])
         self.sim = Simulator(self.scenario)
         self.dt = 1.0 / p['rate_hz']
@@ -142,6 +145,7 @@ class SimNode(Node):
         self._reset_run_state()
         self.paused = p['start_paused']
         self._publish(first)
+        self._publish_diagnostics()  # at once: a twin learns our age without waiting 1 s
         self.get_logger().info(
             f'scenario {self.scenario.name}: {_shorten(self.scenario.description)}; '
             f'{p["rate_hz"]:g} Hz, real_time_factor {self.rtf:g}'
@@ -405,10 +409,11 @@ class SimNode(Node):
             DiagnosticStatus.WARN if warn else DiagnosticStatus.OK)
         status = DiagnosticStatus(
             level=level,
-            name='refuel_ros: sim_node', hardware_id=self.scenario.name,
+            name=self.status_name, hardware_id=self.scenario.name,
             message=', '.join(error + warn) if error or warn else 'running')
         fuel = self.sim.fuel
         values = {
+            'started_at_ns': self.name_check.started[0], 'instance': self.name_check.instance,
             'sim_time_s': f'{self.sim.t:.6f}', 'steps': self.steps,
             'real_time_factor_target': self.rtf, 'real_time_factor_achieved':
                 f'{self.achieved_rtf:.3f}', 'late_steps': self.late_steps,
@@ -470,18 +475,41 @@ class SimNode(Node):
 
 class NameCheck:
     """Two nodes of one name interleave their outputs and both obey one reset or
-    SetParameters call. DDS discovery of a running peer took 0.3 to 2.7 s here, so the graph
-    is polled for the first ``seconds`` after start: a twin seen then means this node is the
-    newcomer, and it stops (RefuelError, exit 2). A twin that appears later is the other
-    node's to refuse; until it does, /diagnostics reports ERROR."""
+    SetParameters call; the newer one must go. DDS discovery of a running peer took 0.3 to
+    2.7 s here, so for the first ``seconds`` after start the graph is polled. Age comes from
+    /diagnostics, where every sim_node says when it started (``started_at_ns``, with an
+    ``instance`` id to tell twins apart): seeing an older twin stops this node (RefuelError,
+    exit 2); a twin whose age is not heard within UNKNOWN_S is taken as older. A twin that
+    appears after the window is the other node's to refuse; until it does, /diagnostics
+    reports ERROR."""
 
     PERIOD_S = 0.1  # a graph query costs tens of µs: negligible at this rate
+    UNKNOWN_S = 10.0  # wall s a twin may stay without saying its age
 
     def __init__(self, node, seconds):
         self.node = node
+        self.started = (time.time_ns(), f'{os.getpid()}-{random.getrandbits(32):08x}')
         self.until = time.monotonic() + seconds
         self.next = 0.0
         self.warned = False
+        self.seen_at = None  # when a twin of unknown age was first seen
+        self.ages = {}  # instance -> started_at_ns of same-named nodes heard on /diagnostics
+        self.sub = None
+        if seconds > 0.0:
+            self.sub = node.create_subscription(DiagnosticArray, '/diagnostics',
+                                                node.guard(self._on_diagnostics), 10)
+
+    @property
+    def instance(self):
+        return self.started[1]
+
+    def _on_diagnostics(self, msg):
+        for status in msg.status:
+            if status.name != self.node.status_name:
+                continue
+            values = {kv.key: kv.value for kv in status.values}
+            if values.get('instance', self.instance) != self.instance:
+                self.ages[values['instance']] = int(values.get('started_at_ns', '0'))
 
     def twins(self):
         """Nodes on the graph with this node's fully qualified name, itself included."""
@@ -489,10 +517,18 @@ class NameCheck:
         return sum(1 for n in self.node.get_fully_qualified_node_names() if n == me)
 
     def poll(self, now):
-        if now >= self.until or now < self.next:
+        if now < self.next or (now >= self.until and self.seen_at is None):
+            if now >= self.until and self.sub is not None:
+                self.node.destroy_subscription(self.sub)
+                self.sub = None
             return
         self.next = now + self.PERIOD_S
-        if self.twins() > 1:
+        if self.twins() < 2:
+            self.seen_at = None
+            return
+        older = [i for i, t in self.ages.items() if (t, i) < self.started]
+        self.seen_at = self.seen_at or now
+        if older or now - self.seen_at > self.UNKNOWN_S:
             raise RefuelError(
                 f'another node named {self.node.get_fully_qualified_name()} is already running'
                 ' on this ROS domain; give this one its own namespace (--ros-args -r '
