@@ -14,6 +14,7 @@ from .commands import Commands
 from .dynamics import Simulator
 from .errors import RefuelError
 from .log import BagReader
+from .log.bag import RESET_RECORD
 from .log import types as msgtypes
 from .messages import (
     CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, MessageBuilder, output_topics, stamp_ns)
@@ -61,6 +62,12 @@ def resimulate(path):
         raise RefuelError(f'{path}: no refuel_ros scenario record in this log; only logs '
                           'written by refuel simulate or by sim_node with record:=DIR can be '
                           'resimulated')
+    resets = sorted(k for k in bag.metadata if k.startswith(RESET_RECORD))
+    if resets:
+        first = int(bag.metadata[resets[0]].get('before_t_ns', 0)) / 1e9
+        raise RefuelError(f'{path}: refuel/reset was called {len(resets)} time(s) during this '
+                          f'recording (first at t = {first:.3f} s), so its time base starts '
+                          'again; refuel resim re-runs logs without resets')
     scenario = parse_scenario(meta['scenario'], f'{path} (stored scenario)')
     sim = Simulator(scenario)
     tr = scenario.transfer

@@ -128,3 +128,22 @@ def test_a_controller_whose_qos_cannot_match_is_a_diagnostic(harness):
     h.spin_until(lambda: h.diagnostics().get('incompatible_qos', '0') != '0')
     status = h.received['diagnostics'][-1].status[0]
     assert 'incompatible QoS' in status.message and status.level == b'\x01'
+
+
+def test_a_reset_during_a_recording_is_marked_and_resim_says_so(harness, tmp_path):
+    """A reset starts the log's time base again; resim used to report a deviation of 1e3
+    for such a log. Now the log marks each reset and resim refuses it in one line."""
+    from std_srvs.srv import Trigger
+
+    from refuel_ros.errors import RefuelError
+    from refuel_ros.log import BagReader
+    from refuel_ros.resim import resimulate
+    log = tmp_path / 'rec'
+    h = harness(real_time_factor=0.0, record=str(log))
+    h.spin_until(lambda: h.node.sim.t > 0.5)
+    assert h.call(Trigger, 'refuel/reset', Trigger.Request()).success
+    h.spin_until(lambda: h.node.sim.t > 0.2)
+    h.node.close()
+    assert 'refuel_ros_reset_1' in BagReader(log).metadata
+    with pytest.raises(RefuelError, match=r'refuel/reset was called 1 time\(s\)'):
+        resimulate(log)

@@ -17,6 +17,7 @@ from . import types
 
 _INFINITE = {'sec': 9223372036, 'nsec': 854775807}
 RUN_METADATA = 'refuel_ros'
+RESET_RECORD = 'refuel_ros_reset_'  # + a count: one metadata record per refuel/reset call
 
 
 def qos_profile(reliable=True, transient_local=False, depth=10):
@@ -89,6 +90,11 @@ class BagWriter:
         topic['count'] += 1
         self._first = t_ns if self._first is None else min(self._first, t_ns)
         self._last = t_ns if self._last is None else max(self._last, t_ns)
+
+    def add_metadata(self, name, values):
+        """An MCAP metadata record (name, {str: str}) at this point of the file."""
+        with self._io():
+            self._mcap.add_metadata(name, {k: str(v) for k, v in values.items()})
 
     def flush(self):
         """Push completed chunks to the operating system (a crash then keeps them)."""

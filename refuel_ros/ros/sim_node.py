@@ -245,6 +245,11 @@ class SimNode(Node):
             self.get_logger().warning(text, throttle_duration_sec=2.0)
 
     def _on_reset(self, request, response):
+        if self.recording is not None:
+            try:
+                self.recording.note_reset(stamp_ns(self.sim.t))
+            except LogWriteError as exc:
+                self._record_failed(exc)
         self.sim.reset()
         self._reset_run_state(keep_controller=True)
         self._publish(self.sim.sample())
@@ -278,10 +283,13 @@ class SimNode(Node):
         try:
             self.recording.write(name, t_ns, msg)
         except LogWriteError as exc:
-            self.recording_error = str(exc)
-            self.recording = None
-            self.exit_code = 1  # the run goes on, but a script must learn the log is short
-            self.get_logger().error(f'recording stopped, simulation goes on: {exc}')
+            self._record_failed(exc)
+
+    def _record_failed(self, exc):
+        self.recording_error = str(exc)
+        self.recording = None
+        self.exit_code = 1  # the run goes on, but a script must learn the log is short
+        self.get_logger().error(f'recording stopped, simulation goes on: {exc}')
 
     # ----------------------------------------------------------------------------- the step
 
