@@ -94,7 +94,7 @@ def summary(scenario, sim, tr, wall):
     h = np.linalg.norm(tr.angular_momentum, axis=1)
     w0, w1 = tr.omega[0], tr.omega[-1]
     lines = [
-        f'scenario      {scenario.name}: {scenario.description}',
+        f'scenario      {scenario.name}: {_cut(" ".join(scenario.description.split()), 160)}',
         f'simulated     {tr.t[-1] - tr.t[0]:.1f} s in {wall:.2f} s wall '
         f'({(tr.t[-1] - tr.t[0]) / max(wall, 1e-9):.0f} sim-s per wall-s)',
         f'transferred   {tr.transferred[-1]:.3f} kg '
@@ -159,16 +159,36 @@ def sweep_variants(scenario, assignment):
     variants = []
     for text in values.split(','):
         data = yaml.safe_load(scenario.text)
-        node, parts = data, key.split('.')
-        for part in parts[:-1]:
-            node = node[int(part)] if isinstance(node, list) else node.get(part)
-            if node is None:
-                raise RefuelError(f'--set: {key}: no {part!r} in scenario {scenario.name}')
-        leaf = int(parts[-1]) if isinstance(node, list) else parts[-1]
-        node[leaf] = yaml.safe_load(text)
+        try:
+            _assign(data, key.split('.'), yaml.safe_load(text))
+        except (LookupError, ValueError, TypeError, AttributeError, yaml.YAMLError):
+            raise RefuelError(f'--set: {_cut(key)}={_cut(text)}: no such key in scenario '
+                              f'{scenario.name}, or not a YAML value') from None
         variants.append((text, parse_scenario(yaml.safe_dump(data, sort_keys=False),
-                                              f'{scenario.name} with {key}={text}')))
+                                              f'{scenario.name} with {_cut(key)}={_cut(text)}')))
     return key, variants
+
+
+def _assign(data, parts, value):
+    """data[p0][p1]...[pn] = value for an existing path (list indices are whole numbers)."""
+    node = data
+    for i, part in enumerate(parts):
+        if isinstance(node, list):
+            index = int(part)
+            if not 0 <= index < len(node):
+                raise IndexError(part)
+            part = index
+        elif not isinstance(node, dict) or part not in node and i < len(parts) - 1:
+            raise KeyError(part)
+        if i == len(parts) - 1:
+            node[part] = value
+        else:
+            node = node[part]
+
+
+def _cut(text, chars=60):
+    text = repr(text)[1:-1]
+    return text if len(text) <= chars else text[:chars - 3] + '...'
 
 
 def cmd_sweep(args):
@@ -233,7 +253,12 @@ def cmd_compare(args):
 def cmd_export(args):
     from .analysis.arrays import load_log
     from .analysis.export import export_csv
-    for path in export_csv(load_log(args.log), args.csv):
+    try:
+        paths = export_csv(load_log(args.log), args.csv)
+    except OSError as exc:
+        raise RefuelError(f'{args.csv}: cannot write CSV files there: '
+                          f'{exc.strerror or exc}') from None
+    for path in paths:
         print(path)
     return 0
 

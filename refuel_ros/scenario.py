@@ -42,6 +42,8 @@ AREA_PER_MASS_MAX = 1e3  # m²/kg of a body's largest face (solar sails flown: 3
 FILE_MAX_BYTES = 256 << 10  # the mission files are 3 kB; PyYAML parses about 100 kB/s
 NODES_MAX = 100_000  # YAML nodes after alias expansion (a "billion laughs" file has 1e9)
 SHOW_CHARS = 60  # of a bad value quoted in an error message
+PATH_CHARS = 200  # of a file path in an error message
+ITEMS_MAX = 64  # bodies, tanks or thrusters: each one costs every step
 # Names of scenarios, bodies, tanks and thrusters: they go into messages, diagnostics keys and
 # log metadata, so one line and no surprises.
 NAME = re.compile(r'[A-Za-z0-9_][A-Za-z0-9_.+-]{0,63}')
@@ -272,6 +274,8 @@ class _Section:
         value = self.raw(key)
         if not isinstance(value, list) or not value:
             self.fail('must be a non-empty list', key)
+        if len(value) > ITEMS_MAX:
+            self.fail(f'at most {ITEMS_MAX} entries, got {len(value)}', key)
         return [_Section(v, f'{self.where(key)}[{i}]', self.source) for i, v in enumerate(value)]
 
     def done(self):
@@ -657,12 +661,26 @@ def builtin_names():
 def load_scenario(name_or_path=DEFAULT_SCENARIO):
     """Load a built-in scenario by name, or a scenario file by path."""
     path = Path(name_or_path)
-    if path.suffix not in ('.yaml', '.yml') and not path.is_file():
+    if path.suffix not in ('.yaml', '.yml') and not _is_file(path):
         path = scenario_dir() / f'{name_or_path}.yaml'
-        if not path.is_file():
+        if not _is_file(path):
             raise ScenarioError(f'no built-in scenario {_show(str(name_or_path))}; choose one of '
                                 f'{", ".join(builtin_names())} or give a path to a .yaml file')
-    return parse_scenario(read_text_file(path), str(path))
+    return parse_scenario(read_text_file(path), _short(str(path)))
+
+
+def _is_file(path):
+    try:
+        return path.is_file()
+    except OSError:  # e.g. a name longer than the file system allows
+        return False
+
+
+def _short(path):
+    """A path for a message: whole if short, else its start and end."""
+    if len(path) <= PATH_CHARS:
+        return path
+    return f'{path[:PATH_CHARS // 2 - 2]}...{path[-(PATH_CHARS // 2 - 1):]}'
 
 
 def _read_at_most(fd, limit):
@@ -681,26 +699,27 @@ def read_text_file(path, max_bytes=FILE_MAX_BYTES):
 
     Checked before reading: a FIFO would block for ever, /dev/zero never ends.
     """
+    where = _short(str(path))
     try:
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
     except OSError as exc:
-        raise ScenarioError(f'{path}: cannot read: {exc.strerror}') from None
+        raise ScenarioError(f'{where}: cannot read: {exc.strerror}') from None
     try:
         info = os.fstat(fd)
         if not stat.S_ISREG(info.st_mode):
-            raise ScenarioError(f'{path}: not a regular file')
+            raise ScenarioError(f'{where}: not a regular file')
         if info.st_size > max_bytes:
-            raise ScenarioError(f'{path}: {info.st_size} bytes; a scenario is at most '
+            raise ScenarioError(f'{where}: {info.st_size} bytes; a scenario is at most '
                                 f'{max_bytes} bytes')
         data = _read_at_most(fd, max_bytes + 1)
     except OSError as exc:
-        raise ScenarioError(f'{path}: cannot read: {exc.strerror}') from None
+        raise ScenarioError(f'{where}: cannot read: {exc.strerror}') from None
     finally:
         os.close(fd)
     if len(data) > max_bytes:  # grew while we looked (or a /proc file that lies about size)
-        raise ScenarioError(f'{path}: more than {max_bytes} bytes')
+        raise ScenarioError(f'{where}: more than {max_bytes} bytes')
     try:
         return data.decode('utf-8')
     except UnicodeDecodeError as exc:
-        raise ScenarioError(f'{path}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset '
+        raise ScenarioError(f'{where}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset '
                             f'{exc.start})') from None

@@ -242,3 +242,42 @@ def test_bad_values_are_quoted_short_on_one_line(tmp_path, edit, expected):
                           capture_output=True, text=True, timeout=BOUND_S)
     assert proc.returncode == 2 and proc.stderr.count('\n') == 1, proc.stderr[:500]
     assert expected in proc.stderr and len(proc.stderr) < 500  # quoted, cut short
+
+
+@pytest.mark.parametrize('argv', [
+    ['simulate', 'a' * 3000],
+    ['simulate', '/tmp/' + 'b' * 3000 + '.yaml'],
+    ['sweep', 'centaur_1', '--set', 'bodies.99.mass=1'],
+    ['sweep', 'centaur_1', '--set', 'bodies.x.mass=1'],
+    ['sweep', 'centaur_1', '--set', 'version.x=1'],
+    ['sweep', 'centaur_1', '--set', 'bodies.-1.mass=5'],
+    ['sweep', 'centaur_1', '--set', 'name=' + 'n' * 2000],
+    ['replay', 'LOG', '--rate', '1e-300'],
+    ['export', 'LOG', '--csv', '/proc/refuel_csv'],
+])
+def test_more_bad_arguments_are_one_short_line(tmp_path, argv):
+    """Found by the second review: long names, sweep paths, replay rates, CSV targets."""
+    if 'LOG' in argv:
+        log = tmp_path / 'log'
+        assert subprocess.run([sys.executable, '-m', 'refuel_ros', 'simulate', 'trmm_100',
+                               '--duration', '5', '--out', str(log)],
+                              capture_output=True).returncode == 0
+        argv = [str(log) if a == 'LOG' else a for a in argv]
+    if argv[0] == 'sweep':
+        argv = argv + ['--duration', '1', '--out', str(tmp_path / 'sweep')]
+    proc = subprocess.run([sys.executable, '-m', 'refuel_ros', *argv], capture_output=True,
+                          text=True, timeout=BOUND_S)
+    out = proc.stdout + proc.stderr
+    lines = [line for line in out.splitlines() if 'error' in line.lower() or 'FATAL' in line]
+    assert proc.returncode == 2 and 'Traceback' not in out, out[:500]
+    assert len(lines) == 1 and len(lines[0]) < 400, out[:500]
+
+
+def test_too_many_bodies_are_refused(tmp_path):
+    def many(d):
+        body = d['bodies'][0]
+        d['bodies'] += [dict(body, name=f'extra{i}') for i in range(100)]
+    path = tmp_path / 'many.yaml'
+    path.write_text(_edited(many))
+    with pytest.raises(Exception, match=r'bodies: at most 64 entries, got 102'):
+        load_scenario(str(path))

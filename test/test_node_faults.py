@@ -207,3 +207,32 @@ def test_malformed_ros_arguments_end_without_a_traceback(ros_domain, ros_args):
     fatal = [line for line in out.splitlines() if '[FATAL]' in line]
     assert len(fatal) == 1 and 'bad ROS arguments' in fatal[0]
     assert len(out.strip().splitlines()) <= 3  # rcl's own ERROR/WARN lines come first
+
+
+def test_the_older_node_stays_when_a_younger_twin_skips_the_check(ros_domain):
+    """A twin started with name_check_s:=0 does not stop itself; the older node, still in its
+    window, heard its age and knows it is the younger: it reports ERROR and runs on (it used
+    to stop after 10 s)."""
+    from refuel_ros.ros.sim_node import NameCheck
+    first = _start(ros_domain, '-p', 'name_check_s:=600.0', '-p', 'status_period_s:=0.5')
+    second = None
+    try:
+        _wait_for_line(first, 'moved')
+        second = _start(ros_domain, '-p', 'name_check_s:=0.0', '-p', 'status_period_s:=0.0')
+        _wait_for_line(first, '2 nodes named /sim_node on this domain', timeout=120)
+        for _ in range(int(2 * (NameCheck.UNKNOWN_S + 2))):  # status lines, 0.5 s apart
+            _wait_for_line(first, 'moved')
+        assert first.poll() is None and second.poll() is None
+    finally:
+        for proc in (first, second):
+            if proc is not None:
+                proc.send_signal(signal.SIGINT)
+                proc.communicate(timeout=30)
+    assert first.returncode == 0 and second.returncode == 0
+
+
+def test_a_bad_value_for_an_rclpy_parameter_is_a_parameter_error(ros_domain):
+    proc = _start(ros_domain, '-p', 'use_sim_time:=maybe')
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 2 and 'Traceback' not in out, out
+    assert 'bad parameter' in out and 'internal error' not in out

@@ -36,6 +36,10 @@ def run_node(name, make_node, loop, args=None, signals=None):
     except RefuelError as exc:
         rclpy.logging.get_logger(name).fatal(exc.one_line())
         code = 2
+    except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+        # rclpy's own parameters (use_sim_time:=maybe) fail inside Node.__init__
+        rclpy.logging.get_logger(name).fatal(f'bad parameter: {" ".join(str(exc).split())}')
+        code = 2
     except Exception as exc:  # noqa: BLE001 - a bug: one line (traceback at debug level)
         logger = rclpy.logging.get_logger(name)
         text = ' '.join(str(exc).split())[:300]

@@ -54,8 +54,9 @@ class ReplayNode(Node):
         if not path:
             raise RefuelError('replay_node needs -p log:=<log directory>')
         self.rate = self.get_parameter('rate').value
-        if not self.rate > 0.0:
-            raise RefuelError('rate must be > 0')
+        if not 1e-3 <= self.rate <= 1e6:  # 1e-300 would wait for ever between messages
+            raise RefuelError(f'rate must be in [0.001, 1e6] (a speed factor), got '
+                              f'{self.rate:g}')
         self.loop = self.get_parameter('loop').value
         wanted = [t for t in self.get_parameter('topics').value if t]
         remap = dict(r.split(':=', 1) for r in self.get_parameter('remap').value if ':=' in r)

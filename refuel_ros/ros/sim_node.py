@@ -536,7 +536,8 @@ class NameCheck:
             return
         older = [i for i, t in self.ages.items() if (t, i) < self.started]
         self.seen_at = self.seen_at or now
-        if older or now - self.seen_at > self.UNKNOWN_S:
+        unheard = not self.ages and now - self.seen_at > self.UNKNOWN_S
+        if older or unheard:  # a younger twin, heard, is its own to refuse
             raise RefuelError(
                 f'another node named {self.node.get_fully_qualified_name()} is already running'
                 ' on this ROS domain; give this one its own namespace (--ros-args -r '
