@@ -142,12 +142,12 @@ def test_refuel_simulate_refuses_each_hostile_file_in_one_line(corpus):
 
 
 @pytest.mark.ros
-def test_sim_node_refuses_each_hostile_file_in_one_line(corpus, ros_domain):
+def test_sim_node_refuses_each_hostile_file_in_one_line(corpus, ros_domain, monkeypatch):
     pytest.importorskip('rclpy')
     exe = shutil.which('sim_node', path=os.path.dirname(sys.executable))
     if exe is None:
         pytest.skip('sim_node console script not installed (pip install -e .)')
-    os.environ['ROS_DOMAIN_ID'] = str(ros_domain)  # inherited by the children below
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(ros_domain))  # inherited by the children below
     results = _run_all({case: [exe, '--ros-args', '-p', f'scenario:={path}']
                         for case, path in corpus.items()})
     for case, (proc, out, elapsed) in sorted(results.items()):
