@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from .errors import RefuelError
+from .errors import RefuelError, clip, fold
 
 DEFAULT_RATE_HZ = 1.0
 
@@ -94,7 +94,7 @@ def summary(scenario, sim, tr, wall):
     h = np.linalg.norm(tr.angular_momentum, axis=1)
     w0, w1 = tr.omega[0], tr.omega[-1]
     lines = [
-        f'scenario      {scenario.name}: {_cut(" ".join(scenario.description.split()), 160)}',
+        f'scenario      {scenario.name}: {fold(scenario.description, 160)}',
         f'simulated     {tr.t[-1] - tr.t[0]:.1f} s in {wall:.2f} s wall '
         f'({(tr.t[-1] - tr.t[0]) / max(wall, 1e-9):.0f} sim-s per wall-s)',
         f'transferred   {tr.transferred[-1]:.3f} kg '
@@ -186,9 +186,9 @@ def _assign(data, parts, value):
             node = node[part]
 
 
-def _cut(text, chars=60):
-    text = repr(text)[1:-1]
-    return text if len(text) <= chars else text[:chars - 3] + '...'
+def _cut(text):
+    """A user's text, escaped (no newline survives repr) and clipped for a message."""
+    return clip(repr(text)[1:-1], 60)
 
 
 def cmd_sweep(args):

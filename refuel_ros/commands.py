@@ -13,6 +13,8 @@ Every rejection and adjustment is counted by reason (for /diagnostics).
 import math
 from collections import Counter
 
+from .dynamics.rotation import scaled
+
 CONTROL_FRAMES = ('stack', 'stack_com')
 REJECTIONS = ('wrong_frame', 'non_finite_torque', 'non_finite_flow', 'lockstep_stamp_mismatch')
 
@@ -20,15 +22,11 @@ REJECTIONS = ('wrong_frame', 'non_finite_torque', 'non_finite_flow', 'lockstep_s
 def saturate(values, limit):
     """values scaled to Euclidean norm ``limit`` if longer (the same tuple if not).
 
-    Scaled by the largest component first, so that no square overflows (1e308² is inf, and
-    inf/inf gave NaN) or underflows: exact in direction for any finite input.
+    Taken through ``scaled`` (inf/inf gave NaN before): exact in direction for any finite
+    input.
     """
-    big = max(abs(v) for v in values)
-    if big == 0.0:
-        return values
-    unit = tuple(v / big for v in values)  # largest component is ±1: no overflow below
-    length = math.sqrt(sum(u * u for u in unit))  # in [1, sqrt(3)]
-    if length <= limit / big:  # |values| = big * length <= limit, compared without overflow
+    big, unit, length = scaled(values)
+    if big == 0.0 or length <= limit / big:  # |values| <= limit, compared without overflow
         return values
     return tuple(u * (limit / length) for u in unit)
 

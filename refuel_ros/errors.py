@@ -1,4 +1,15 @@
-"""The one exception type users see: its message names the file/key/topic and the fix."""
+"""The one exception type users see: its message names the file/key/topic and the fix; and
+the two ways a message is kept to one short line."""
+
+
+def clip(text, chars):
+    """text of at most chars characters, '…' marking a cut."""
+    return text if len(text) <= chars else text[:chars - 1] + '…'
+
+
+def fold(text, chars):
+    """text on one line (every run of white space, newlines too, becomes one space), clipped."""
+    return clip(' '.join(str(text).split()), chars)
 
 
 class RefuelError(Exception):

@@ -17,7 +17,7 @@ import numpy as np
 import yaml
 
 from .dynamics.stack import mass_model, transfer_bounds
-from .errors import ScenarioError
+from .errors import ScenarioError, clip
 from .resources import config_path
 
 VERSION = 1
@@ -291,8 +291,7 @@ class _Section:
 
 def _show(value):
     """repr of a bad value for an error message, cut short (it may be anything)."""
-    text = repr(value)
-    return text if len(text) <= SHOW_CHARS else text[:SHOW_CHARS - 3] + '...'
+    return clip(repr(value), SHOW_CHARS)
 
 
 # --------------------------------------------------------------------------- sections

@@ -13,6 +13,23 @@ import math
 import numpy as np
 
 
+def scaled(values):
+    """(big, unit, length) with values = big * unit, the largest |component| of unit 1 and
+    length = |unit| in [1, sqrt(n)]; big is 0 for a zero vector. The norm big * length of any
+    finite vector, taken this way, neither overflows (1e308² is inf) nor underflows."""
+    big = max(abs(v) for v in values)
+    if big == 0.0:
+        return 0.0, tuple(values), 0.0
+    unit = tuple(v / big for v in values)
+    return big, unit, math.sqrt(sum(u * u for u in unit))
+
+
+def normalized(values):
+    """values / |values| for a finite vector, without overflow; None for a zero one."""
+    big, unit, length = scaled(values)
+    return None if big == 0.0 else tuple(u / length for u in unit)
+
+
 def quat_rows(q):
     """Rows of R_NB for a unit quaternion q_{N<-B} (w, x, y, z), as float tuples.
 

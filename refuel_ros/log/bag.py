@@ -176,7 +176,7 @@ class BagReader:
             if not files:
                 raise RefuelError(f'{path}: no .mcap file in this directory; is it a log?')
             self.mcap_path = files[0]
-        elif path.is_file() and not path.is_fifo():
+        elif path.is_file():  # False for a FIFO or a device
             self.mcap_path = path
         else:
             raise RefuelError(f'{path}: no such log (give a log directory or a .mcap file)')

@@ -8,7 +8,7 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
-from ..errors import RefuelError
+from ..errors import RefuelError, fold
 from .stopping import Signals
 
 
@@ -25,8 +25,7 @@ def run_node(name, make_node, loop, args=None, signals=None):
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # noqa: BLE001 - RCLError: malformed --ros-args
-        text = ' '.join(str(exc).split())
-        print(f'[FATAL] [{name}]: bad ROS arguments: {text[:300]}', file=sys.stderr)
+        print(f'[FATAL] [{name}]: bad ROS arguments: {fold(exc, 300)}', file=sys.stderr)
         return 2
     node = None
     code = 0
@@ -38,12 +37,11 @@ def run_node(name, make_node, loop, args=None, signals=None):
         code = 2
     except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
         # rclpy's own parameters (use_sim_time:=maybe) fail inside Node.__init__
-        rclpy.logging.get_logger(name).fatal(f'bad parameter: {" ".join(str(exc).split())}')
+        rclpy.logging.get_logger(name).fatal(f'bad parameter: {fold(exc, 300)}')
         code = 2
     except Exception as exc:  # noqa: BLE001 - a bug: one line (traceback at debug level)
         logger = rclpy.logging.get_logger(name)
-        text = ' '.join(str(exc).split())[:300]
-        logger.fatal(f'internal error, please report: {type(exc).__name__}: {text}')
+        logger.fatal(f'internal error, please report: {type(exc).__name__}: {fold(exc, 300)}')
         logger.debug(traceback.format_exc())
         code = 1
     finally:
@@ -112,7 +110,7 @@ class CallbackGuard:
 
     def _survive(self, name, exc, args):
         self.count += 1
-        self.last = f'{name}: {type(exc).__name__}: {exc}'[:200]
+        self.last = fold(f'{name}: {type(exc).__name__}: {exc}', 200)
         self.node.get_logger().error(
             f'unexpected error in {name}, survived (counted on /diagnostics): {self.last}',
             throttle_duration_sec=2.0)

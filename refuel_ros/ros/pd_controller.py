@@ -17,6 +17,7 @@ from geometry_msgs.msg import QuaternionStamped, Vector3Stamped
 from rcl_interfaces.msg import ParameterDescriptor
 
 from ..messages import ANGULAR_VELOCITY, ATTITUDE, CONTROL_TORQUE
+from ..dynamics.rotation import normalized
 from ..errors import RefuelError
 from .lifetime import CallbackGuard, declare, run_node, spin
 
@@ -59,13 +60,11 @@ class PdController(Node):
     def _on_attitude(self, msg):
         q = msg.quaternion
         attitude = (q.w, q.x, q.y, q.z)
-        big = max(abs(c) for c in attitude)  # scaled first: no overflow in the norm
-        if not all(math.isfinite(c) for c in attitude) or big == 0.0:
+        unit = normalized(attitude) if all(math.isfinite(c) for c in attitude) else None
+        if unit is None:
             self._ignore('attitude', attitude)
             return
-        scaled = tuple(c / big for c in attitude)
-        norm = math.sqrt(sum(c * c for c in scaled))
-        self.attitude = tuple(c / norm for c in scaled)
+        self.attitude = unit
         if self.target is None:
             self.target = self.attitude
 
@@ -98,10 +97,10 @@ def _unit_wxyz(xyzw):
     if len(xyzw) != 4 or not all(math.isfinite(c) for c in xyzw):
         raise RefuelError(f'target_xyzw must be 4 finite numbers x, y, z, w; got {list(xyzw)}')
     x, y, z, w = xyzw
-    norm = math.sqrt(x * x + y * y + z * z + w * w)
-    if norm == 0.0:
+    unit = normalized((w, x, y, z))
+    if unit is None:
         raise RefuelError('target_xyzw must not be the zero quaternion')
-    return (w / norm, x / norm, y / norm, z / norm)
+    return unit
 
 
 def main(args=None, signals=None):

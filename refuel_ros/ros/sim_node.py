@@ -30,7 +30,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from ..commands import Commands, REJECTIONS
 from ..dynamics import Simulator
-from ..errors import LogWriteError, RefuelError
+from ..errors import LogWriteError, RefuelError, fold
 from ..messages import (
     CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, MessageBuilder, output_topics, stamp_ns)
 from ..scenario import DEFAULT_SCENARIO, load_scenario
@@ -146,8 +146,9 @@ class SimNode(Node):
         self.paused = p['start_paused']
         self._publish(first)
         self._publish_diagnostics()  # at once: a twin learns our age without waiting 1 s
+        description = fold(self.scenario.description, DESCRIPTION_CHARS)
         self.get_logger().info(
-            f'scenario {self.scenario.name}: {_shorten(self.scenario.description)}; '
+            f'scenario {self.scenario.name}: {description}; '
             f'{p["rate_hz"]:g} Hz, real_time_factor {self.rtf:g}'
             + (', lockstep' if self.lockstep else '')
             + (', paused until refuel/pause {data: false}' if self.paused else '')
@@ -379,9 +380,10 @@ class SimNode(Node):
         mid-publish (rcl then raises) never leaves a step half-recorded."""
         out = [(CLOCK, self.builder.clock(sample.t))] if self.publish_clock else []
         out += self.builder.messages(sample)
-        ns = stamp_ns(sample.t)
-        for topic, msg in out:
-            self._record(self.pubs[topic].topic_name, ns, msg)
+        if self.recording is not None:
+            ns = stamp_ns(sample.t)
+            for topic, msg in out:
+                self._record(self.pubs[topic].topic_name, ns, msg)
         for topic, msg in out:
             self.pubs[topic].publish(msg)
 
@@ -542,11 +544,6 @@ class NameCheck:
                 f'another node named {self.node.get_fully_qualified_name()} is already running'
                 ' on this ROS domain; give this one its own namespace (--ros-args -r '
                 '__ns:=/stack2) or name (-r __node:=sim2)')
-
-
-def _shorten(text):
-    text = ' '.join(text.split())
-    return text if len(text) <= DESCRIPTION_CHARS else text[:DESCRIPTION_CHARS - 1] + '…'
 
 
 def _loop(node, stopping):
