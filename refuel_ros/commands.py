@@ -8,7 +8,8 @@ One place for the rules of DESIGN.md §3, used by sim_node for live inputs and b
   step counts; a torque older than ``control_timeout`` s of sim time drops to zero;
 * flow rates: non-finite values are rejected, others clamped to the scenario's limits.
 
-Every rejection and adjustment is counted by reason (for /diagnostics).
+Every rejection and adjustment is counted by reason (for /diagnostics), and returned as a
+``(kind, text)`` note for people, so that a node can throttle each kind on its own.
 """
 import math
 from collections import Counter
@@ -53,7 +54,7 @@ class Commands:
         self.received_at = None  # sim time at which the held torque arrived
 
     def torque(self, frame_id, values, stamp_ns):
-        """Apply a control torque message; returns a warning for people, or None."""
+        """Apply a control torque message; returns a (kind, text) note, or None."""
         self.received['torque'] += 1
         if frame_id not in CONTROL_FRAMES:
             return self._reject('wrong_frame', f'frame_id must be one of {CONTROL_FRAMES} '
@@ -67,15 +68,17 @@ class Commands:
             self.awaiting = None
             self.answered = True
         limited = saturate(values, self.max_torque)
-        if limited is not values:
-            self.adjusted['torque_saturated'] += 1
         self.sim.set_control_torque(limited)
         self.received_at = self.sim.t
         self.controller = 'fresh'
-        return None
+        if limited is values:
+            return None
+        self.adjusted['torque_saturated'] += 1
+        return 'torque_saturated', (f'control torque {_show(values)} N·m saturated to the '
+                                    f'{self.max_torque:g} N·m limit (norm, same direction)')
 
     def flow(self, rate):
-        """Apply a flow-rate command (kg/s); returns a warning for people, or None."""
+        """Apply a flow-rate command (kg/s); returns a (kind, text) note, or None."""
         self.received['flow'] += 1
         if not math.isfinite(rate):
             return self._reject('non_finite_flow', f'non-finite flow-rate command {rate}')
@@ -83,15 +86,16 @@ class Commands:
         if applied != rate:
             self.adjusted['flow_clamped'] += 1
             limits = self.sim.limits
-            return (f'flow-rate command {rate:g} kg/s clamped to {applied:g} kg/s (scenario '
-                    f'limits [{limits.min_rate:g}, {limits.max_rate:g}])')
+            return 'flow_clamped', (f'flow-rate command {rate:g} kg/s clamped to {applied:g} '
+                                    f'kg/s (scenario limits [{limits.min_rate:g}, '
+                                    f'{limits.max_rate:g}])')
         reason = self.sim.flow_stop_reason
         if reason and applied != 0.0:
-            return f'flow command {applied:g} kg/s cannot run: {reason}'
+            return 'flow_stopped', f'flow command {applied:g} kg/s cannot run: {reason}'
         return None
 
     def before_step(self):
-        """Drop a stale torque (free-running only); returns a warning when it does."""
+        """Drop a stale torque (free-running only); returns a (kind, text) note when it does."""
         if self.lockstep or self.control_timeout <= 0.0 or self.received_at is None:
             return None
         if self.sim.t - self.received_at <= self.control_timeout:
@@ -99,9 +103,18 @@ class Commands:
         self.sim.set_control_torque((0.0, 0.0, 0.0))
         self.received_at = None
         self.controller = 'stale'
-        return (f'control torque older than {self.control_timeout:g} s (sim time): dropped to '
-                'zero')
+        return 'controller_stale', (f'control torque older than {self.control_timeout:g} s '
+                                    '(sim time): dropped to zero')
+
+    def timed_out(self):
+        """Lockstep: no answer for the awaited step in time; the last torque is held."""
+        self.awaiting = None
+        self.controller = 'stale'
 
     def _reject(self, reason, message):
         self.rejected[reason] += 1
-        return message
+        return reason, message
+
+
+def _show(values):
+    return '(' + ', '.join(f'{v:.4g}' for v in values) + ')'

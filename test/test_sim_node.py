@@ -95,6 +95,8 @@ def test_flow_command_moves_mass_as_the_mass_model_predicts(harness):
 
 
 def test_stale_control_torque_drops_to_zero(harness):
+    """Judged on the node's published torque/control stream (stamps are sim time), not on
+    when the test looked: the first zero torque is the first step older than the timeout."""
     h = harness(real_time_factor=0.0, control_timeout_s=0.5)
     pub = h.publisher(Vector3Stamped, 'refuel/control_torque')
     pub.publish(torque_msg('stack', 1.0, 0.0, 0.0))
@@ -103,7 +105,15 @@ def test_stale_control_torque_drops_to_zero(harness):
     assert h.node.sim.control_torque == (1.0, 0.0, 0.0)
     h.spin_until(lambda: h.node.commands.controller == 'stale')
     assert h.node.sim.control_torque == (0.0, 0.0, 0.0)
-    assert 0.5 < h.node.sim.t - received_at <= 0.5 + 0.011
+    h.node.paused = True
+    h.spin_until(lambda: len(h.received['refuel/torque/control']) == h.node.steps + 1,
+                 step=False)
+    applied = [(stamp(m) / 1e9, m.wrench.torque.x) for m in h.received['refuel/torque/control']]
+    held = [t for t, x in applied if x == 1.0]
+    dropped = [t for t, x in applied if x == 0.0 and t > held[0]]
+    dt = h.node.dt
+    assert dropped[0] - held[-1] == pytest.approx(dt, abs=1e-9)
+    assert 0.5 - 1e-9 <= dropped[0] - dt - received_at <= 0.5 + dt + 1e-9
 
 
 @pytest.mark.parametrize('send, counter', [
@@ -212,6 +222,23 @@ def test_parameter_overrides_from_cli_and_params_file(ros_context, tmp_path):
         assert result[0].successful and h.node.rtf == 2.0
     finally:
         h.close()
+
+
+def test_live_integer_sets_a_double_parameter_over_the_service(harness):
+    """What `ros2 param set /sim_node real_time_factor 5` sends: an INTEGER value."""
+    from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    h = harness()
+    request = SetParameters.Request(parameters=[ParameterMsg(
+        name='real_time_factor',
+        value=ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=5))])
+    result = h.call(SetParameters, '/sim_node/set_parameters', request).results[0]
+    assert result.successful, result.reason
+    assert h.node.rtf == 5.0 and isinstance(h.node.rtf, float)
+    assert h.node.get_parameter('real_time_factor').value == 5.0
+    request.parameters[0].value.integer_value = 5000  # out of range stays refused
+    result = h.call(SetParameters, '/sim_node/set_parameters', request).results[0]
+    assert not result.successful and h.node.rtf == 5.0
 
 
 def test_default_params_file_matches_declared_defaults():

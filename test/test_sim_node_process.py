@@ -73,7 +73,7 @@ def test_duration_ends_the_run_with_status_0(ros_domain):
 
 
 @pytest.mark.parametrize('arg, text', [
-    ('duration_s:=300', 'parameter duration_s must be a float with a decimal point'),
+    ('duration_s:=soon', 'parameter duration_s must be a number'),
     ('rate_hz:=-5.0', 'parameter rate_hz'),
 ])
 def test_bad_parameter_exits_2_with_a_clear_line(ros_domain, arg, text):
@@ -81,3 +81,12 @@ def test_bad_parameter_exits_2_with_a_clear_line(ros_domain, arg, text):
     out, _ = proc.communicate(timeout=30)
     assert proc.returncode == 2, out
     assert text in out and 'Traceback' not in out
+
+
+def test_integers_work_for_double_parameters(ros_domain):
+    """-p rate_hz:=100 as a user types it: every double parameter takes an integer."""
+    proc = _start(ros_domain, '-p', 'real_time_factor:=0', '-p', 'duration_s:=2',
+                  '-p', 'rate_hz:=100', '-p', 'max_control_torque:=5')
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 0, out
+    assert 'duration 2 s reached' in out and '100 Hz' in out

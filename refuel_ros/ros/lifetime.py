@@ -6,6 +6,7 @@ import traceback
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
 from ..errors import RefuelError, fold
@@ -69,17 +70,47 @@ def spin(node, stopping, period=0.1):
 
 
 def declare(node, name, default, descriptor):
-    """declare_parameter, with a wrong type or range (e.g. -p duration_s:=300 for a double)
-    reported as a RefuelError naming the parameter and the fix."""
+    """declare_parameter, where a double parameter also takes an integer (-p rate_hz:=100, a
+    launch argument 10, ros2 param set ... 5) as that number, and a wrong type or range is a
+    RefuelError naming the parameter."""
+    if isinstance(default, float):
+        _integer_override_as_double(node, name)
+        _accept_integers(node)
     try:
         return node.declare_parameter(name, default, descriptor)
     except InvalidParameterTypeException as exc:
-        hint = ' with a decimal point, e.g. 300.0 rather than 300' \
-            if isinstance(default, float) else ''
-        raise RefuelError(f'parameter {name} must be a {type(default).__name__}{hint} '
-                          f'({exc})') from None
+        raise RefuelError(f'parameter {name} must be a {_kind(default)} ({exc})') from None
     except InvalidParameterValueException as exc:
         raise RefuelError(f'parameter {name}: {exc}') from None
+
+
+def _kind(default):
+    return {bool: 'boolean (true or false)', int: 'integer', float: 'number',
+            str: 'string'}.get(type(default), f'{type(default).__name__}')
+
+
+def _integer_override_as_double(node, name):
+    # rclpy reads overrides (-p, --params-file) typed as the YAML spelled them and refuses an
+    # integer for a double; it keeps them in _parameter_overrides, with no public setter.
+    override = node._parameter_overrides.get(name)
+    if override is not None and override.type_ == Parameter.Type.INTEGER:
+        node._parameter_overrides[name] = Parameter(name, Parameter.Type.DOUBLE,
+                                                    float(override.value))
+
+
+def _accept_integers(node):
+    """Live sets (ros2 param set, SetParameters) of an integer to a double parameter become
+    that number as a double, before rclpy checks the type and the range."""
+    if getattr(node, '_refuel_integers_accepted', False):
+        return
+    node._refuel_integers_accepted = True
+
+    def as_doubles(params):
+        return [Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
+                if p.type_ == Parameter.Type.INTEGER and node.has_parameter(p.name)
+                and node.get_parameter(p.name).type_ == Parameter.Type.DOUBLE else p
+                for p in params]
+    node.add_pre_set_parameters_callback(as_doubles)
 
 
 def say(node, text):

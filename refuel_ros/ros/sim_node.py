@@ -37,6 +37,7 @@ from ..scenario import DEFAULT_SCENARIO, load_scenario
 from .lifetime import CallbackGuard, declare, run_node, say
 from .recording import NodeRecording
 from .types import RclpyTypes
+from .warnings import Recent, Throttle
 
 LOCKSTEP_REPUBLISH_S = 1.0  # wall seconds between re-publications while no controller answers
 SPIN_PERIOD_S = 0.005  # running flat out, serve callbacks at least this often (wall seconds)
@@ -100,6 +101,8 @@ class SimNode(Node):
     def __init__(self, **kwargs):
         super().__init__('sim_node', **kwargs)
         self.guard = CallbackGuard(self)
+        self._warn = Throttle(self.get_logger())
+        self.recent = Recent()
         for name, (default, descriptor) in PARAMETERS.items():
             if name in LIVE_LIMITS:
                 descriptor = copy.deepcopy(descriptor)
@@ -233,17 +236,19 @@ class SimNode(Node):
 
     def _on_incompatible_qos(self, info):
         self.input_events['incompatible_qos'] += 1
-        self.get_logger().warning(
-            'a publisher to one of our inputs offers QoS we cannot match (e.g. best_effort '
-            'against our reliable subscription): it is not heard. Publish reliable.',
-            throttle_duration_sec=5.0)
+        self._warn(('incompatible_qos', 'a publisher to one of our inputs offers QoS we cannot '
+                    'match (e.g. best_effort against our reliable subscription): it is not '
+                    'heard. Publish reliable.'))
 
     def _on_message_lost(self, info):
         self.input_events['messages_lost'] += info.total_count_change
 
-    def _warn(self, text):
-        if text:
-            self.get_logger().warning(text, throttle_duration_sec=2.0)
+    def _unheard_publishers(self):
+        """Publishers to our inputs that offer best effort: now, not ever (the QoS event
+        fires once per match attempt)."""
+        return sum(1 for topic in (CONTROL_TORQUE, FLOW_RATE_CMD)
+                   for info in self.get_publishers_info_by_topic(self._resolve(topic))
+                   if info.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT)
 
     def _on_reset(self, request, response):
         if self.recording is not None:
@@ -253,16 +258,23 @@ class SimNode(Node):
                 self._record_failed(exc)
         self.sim.reset()
         self._reset_run_state(keep_controller=True)
+        t_before = self.sim.t
         self._publish(self.sim.sample())
+        self.get_logger().info(f'reset at t = {t_before:.3f} s to the scenario\'s initial '
+                               'state (refuel/reset)')
         response.success, response.message = True, 'reset to the scenario\'s initial state'
         return response
 
     def _on_pause(self, request, response):
+        was = self.paused
         self.paused = bool(request.data)
         if not self.paused:
             self._schedule_from_now()
+        state = 'paused' if self.paused else 'running'
+        self.get_logger().info(f'{state} at t = {self.sim.t:.3f} s (refuel/pause'
+                               + (', no change)' if was == self.paused else ')'))
         response.success = True
-        response.message = 'paused' if self.paused else 'running'
+        response.message = state
         return response
 
     def _on_step(self, request, response):
@@ -271,6 +283,7 @@ class SimNode(Node):
             response.message = 'not paused: call refuel/pause with data: true first'
             return response
         self._advance()
+        self.get_logger().info(f'stepped to t = {self.sim.t:.6f} s (refuel/step)')
         response.success, response.message = True, f't = {self.sim.t:.6f} s'
         return response
 
@@ -304,7 +317,6 @@ class SimNode(Node):
         self.await_started = time.monotonic()
         self.last_republish = time.monotonic()
         self.lockstep_timeouts = 0
-        self._timeout_warned = False
         self._rtf_window = (time.monotonic(), self.sim.t)
         self.achieved_rtf = 0.0
         self._schedule_from_now()
@@ -350,13 +362,12 @@ class SimNode(Node):
         if remaining > 0.0:
             return remaining
         self.lockstep_timeouts += 1
-        if not self._timeout_warned:
-            self._timeout_warned = True
+        if self.commands.controller != 'stale':  # one line per outage, not per step
             self.get_logger().warning(
                 f'lockstep: no control torque for t = {self.sim.t:.6f} s within '
                 f'{self.lockstep_timeout:g} s; holding the last command and going on '
-                '(warned once; counted on /diagnostics)')
-        self.commands.awaiting = None
+                '(controller: stale until it answers again; counted on /diagnostics)')
+        self.commands.timed_out()
         return None
 
     def _advance(self):
@@ -399,14 +410,20 @@ class SimNode(Node):
     def _publish_diagnostics(self):
         self._measure_rtf()
         stop = self.sim.flow_stop_reason
+        # counted events warn while they keep happening (Recent), states while they hold
+        recent = self.recent.update({
+            'lockstep timeouts': self.lockstep_timeouts, 'late steps': self.late_steps,
+            'rejected inputs': sum(self.commands.rejected.values()),
+            'callback errors': self.guard.count})
+        unheard = self._unheard_publishers()
         warn = [w for w, on in (
             ('controller stale', self.commands.controller == 'stale'),
-            ('lockstep timeouts', self.lockstep_timeouts > 0),
-            ('rejected inputs', sum(self.commands.rejected.values()) > 0),
+            ('lockstep timeouts', 'lockstep timeouts' in recent),
+            ('rejected inputs', 'rejected inputs' in recent),
             (f'flow stopped: {stop}', stop is not None),
-            ('late steps', self.late_steps > 0),
-            ('an input publisher has incompatible QoS', self.input_events['incompatible_qos']),
-            ('callback errors', self.guard.count > 0),
+            ('late steps', 'late steps' in recent),
+            (f'{unheard} input publisher(s) with incompatible QoS', unheard),
+            ('callback errors', 'callback errors' in recent),
             ('recording stopped', self.recording_error is not None)) if on]
         twins = self.name_check.twins()
         error = [f'{twins} nodes named {self.get_fully_qualified_name()} on this domain']\
