@@ -90,3 +90,32 @@ def test_integers_work_for_double_parameters(ros_domain):
     out, _ = proc.communicate(timeout=60)
     assert proc.returncode == 0, out
     assert 'duration 2 s reached' in out and '100 Hz' in out
+
+
+def test_pause_resume_step_and_reset_each_log_one_line(ros_domain, ros_context):
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from std_srvs.srv import SetBool, Trigger
+    proc = _start(ros_domain, '-p', 'start_paused:=true', '-p', 'status_period_s:=0.0')
+    node = Node('caller', context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    try:
+        _wait_for_line(proc, 'paused until refuel/pause')
+        calls = [(Trigger, '/refuel/step', Trigger.Request(), 'stepped to t = 0.010000 s'),
+                 (SetBool, '/refuel/pause', SetBool.Request(data=False), 'running at t = '),
+                 (SetBool, '/refuel/pause', SetBool.Request(data=True), 'paused at t = '),
+                 (Trigger, '/refuel/reset', Trigger.Request(), 'reset at t = ')]
+        for srv, name, request, line in calls:
+            client = node.create_client(srv, name)
+            assert client.wait_for_service(timeout_sec=30.0)
+            future = client.call_async(request)
+            executor.spin_until_future_complete(future, timeout_sec=30.0)
+            assert future.result().success, name
+            out = _wait_for_line(proc, line)
+            assert out.count('\n') == 1, out  # exactly that one line for that one call
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=30)

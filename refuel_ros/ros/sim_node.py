@@ -459,6 +459,7 @@ class SimNode(Node):
         values['last_callback_error'] = self.guard.last
         values['recording_error'] = self.recording_error or ''
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        self.last_status = status  # what the node last said (tests read it, not the wire)
         msg = DiagnosticArray(status=[status])
         ns = stamp_ns(self.sim.t)
         msg.header.stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)

@@ -1,0 +1,93 @@
+"""sim_node's /diagnostics tell the current state: a WARN clears when its cause is over, a
+lockstep controller that stopped answering is stale, each warning kind is throttled alone.
+Judged on the node's own last report (SimNode.last_status), not on when a probe saw it."""
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from geometry_msgs.msg import Vector3Stamped  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
+
+from refuel_ros.ros.warnings import HOLD_REPORTS, Throttle  # noqa: E402
+from ros_harness import vector_stamped as torque_msg  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+def _report(h):
+    h.node._publish_diagnostics()
+    status = h.node.last_status
+    return status.level, status.message, {kv.key: kv.value for kv in status.values}
+
+
+def test_a_late_step_warns_for_a_few_reports_then_clears(harness):
+    h = harness(real_time_factor=0.0)
+    assert _report(h)[0] == DiagnosticStatus.OK
+    h.node.late_steps += 1  # one late step, as tick() counts it
+    levels = [_report(h) for _ in range(HOLD_REPORTS + 1)]
+    assert all(level == DiagnosticStatus.WARN and 'late steps' in message
+               for level, message, _ in levels[:HOLD_REPORTS])
+    level, message, values = levels[HOLD_REPORTS]
+    assert level == DiagnosticStatus.OK and message == 'running'
+    assert values['late_steps'] == '1'  # the count stays; only the warning is over
+
+
+def test_lockstep_controller_that_stops_answering_is_stale_then_fresh_again(harness):
+    h = harness(real_time_factor=0.0, lockstep=True, lockstep_timeout_s=0.05)
+    pub = h.publisher(Vector3Stamped, 'refuel/control_torque')
+    answer = h.answering(pub, lambda ns: (0.0, 0.0, 0.0))
+    h.spin_until(lambda: answer() or h.node.steps >= 5)
+    assert _report(h)[2]['controller'] == 'fresh'
+    h.spin_until(lambda: h.node.lockstep_timeouts >= 2)  # the controller has died
+    level, message, values = _report(h)
+    assert values['controller'] == 'stale' and level == DiagnosticStatus.WARN
+    assert 'controller stale' in message
+    steps = h.node.steps
+    h.spin_until(lambda: answer() or h.node.steps >= steps + 3)  # it is back
+    assert _report(h)[2]['controller'] == 'fresh'
+
+
+def test_rejected_input_warning_clears_after_the_bad_publisher_stops(harness):
+    h = harness(real_time_factor=0.0)
+    pub = h.publisher(Vector3Stamped, 'refuel/control_torque')
+    pub.publish(torque_msg('base_link', 1.0, 0.0, 0.0))
+    h.spin_until(lambda: h.node.commands.rejected['wrong_frame'] == 1)
+    assert 'rejected inputs' in _report(h)[1]
+    for _ in range(HOLD_REPORTS):
+        level, message, values = _report(h)
+    assert level == DiagnosticStatus.OK and values['rejected_wrong_frame'] == '1'
+
+
+class _Lines:
+    def __init__(self):
+        self.lines = []
+
+    def warning(self, text):
+        self.lines.append(text)
+
+
+def test_each_warning_kind_has_its_own_throttle():
+    lines = _Lines()
+    warn = Throttle(lines, period=3600.0)
+    for _ in range(100):
+        warn(('torque_saturated', 'saturated'))
+    warn(('wrong_frame', 'wrong frame'))
+    warn(None)
+    assert lines.lines == ['saturated', 'wrong frame']  # the flood did not hide the other
+    warn.period = 0.0
+    warn(('torque_saturated', 'saturated'))
+    assert lines.lines[-1] == 'saturated (99 more like it since the last line)'
+
+
+def test_saturation_is_logged_and_counted(harness):
+    h = harness(real_time_factor=0.0, max_control_torque=1.0)
+    pub = h.publisher(Vector3Stamped, 'refuel/control_torque')
+    pub.publish(torque_msg('stack', 3.0, 0.0, 4.0))
+    h.spin_until(lambda: h.node.commands.adjusted['torque_saturated'] == 1)
+    kinds = h.node._warn.last
+    assert 'torque_saturated' in kinds
+    start = h.node.steps
+    h.spin_until(lambda: h.node.steps > start + 1)
+    h.spin_until(lambda: len(h.received['refuel/torque/control']) > start + 1, step=False)
+    applied = h.received['refuel/torque/control'][-1].wrench.torque
+    assert (applied.x, applied.y, applied.z) == pytest.approx((0.6, 0.0, 0.8), abs=1e-15)
