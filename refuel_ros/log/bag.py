@@ -1,8 +1,14 @@
 """rosbag2 directories with one MCAP file: ``NAME/metadata.yaml`` (v9) + ``NAME/NAME_0.mcap``.
 
-The MCAP file has profile ``ros2``, ``ros2msg`` schemas, ``cdr`` messages, channel metadata
-``offered_qos_profiles`` and ``topic_type_hash``, zstd chunks, a ``rosbag2`` metadata record,
-and a ``refuel_ros`` metadata record holding the scenario YAML, so a log re-simulates alone.
+The MCAP file has profile ``ros2``, ``ros2msg`` schemas (the installed .msg files, as rosbag2
+writes them: log/schemas.py), ``cdr`` messages, channel metadata ``offered_qos_profiles`` and
+``topic_type_hash``, zstd chunks, ``rosbag2`` metadata records and a ``refuel_ros`` metadata
+record holding the scenario YAML, so a log re-simulates alone.
+
+The ``rosbag2`` record is what rosbag2_storage_mcap writes (mcap_storage.cpp update_metadata):
+key ``serialized_metadata``, the BagMetadata YAML at its root (``version: 9`` ...), once at
+open as a placeholder and once at close; its reader takes the last. Only metadata.yaml wraps
+the same fields in ``rosbag2_bagfile_information``.
 Timestamps: log_time = publish_time = the message's sim time in ns (DESIGN.md §4).
 """
 from contextlib import contextmanager
@@ -16,6 +22,8 @@ from ..errors import LogWriteError, RefuelError
 from . import types
 
 _INFINITE = {'sec': 9223372036, 'nsec': 854775807}
+_NEVER_NS = 9223372036854775807  # rosbag2's placeholder starting time (INT64_MAX)
+ROSBAG2_RECORD = 'rosbag2'
 RUN_METADATA = 'refuel_ros'
 RESET_RECORD = 'refuel_ros_reset_'  # + a count: one metadata record per refuel/reset call
 
@@ -61,6 +69,7 @@ class BagWriter:
             self._mcap.start(profile='ros2', library='refuel_ros')
             if self._run_metadata:  # written first: it survives a crash (refuel log repair)
                 self._mcap.add_metadata(RUN_METADATA, self._run_metadata)
+            self._add_rosbag2_record(self._bag_metadata(placeholder=True))
 
     def add_topic(self, name, msgtype, qos=None, type_hash=None, schema=None):
         """Register a topic (absolute name) of msgtype; qos is a list of qos_profile() dicts."""
@@ -107,12 +116,15 @@ class BagWriter:
             return
         info = self._bag_metadata()
         with self._io():
-            self._mcap.add_metadata('rosbag2', {'serialized_metadata': yaml.safe_dump(
-                {'rosbag2_bagfile_information': info}, sort_keys=False)})
+            self._add_rosbag2_record(info)
             self._mcap.finish()
             self._file.close()
             with open(self.path / 'metadata.yaml', 'w', encoding='utf-8') as f:
                 yaml.safe_dump({'rosbag2_bagfile_information': info}, f, sort_keys=False)
+
+    def _add_rosbag2_record(self, info):
+        self._mcap.add_metadata(ROSBAG2_RECORD, {
+            'serialized_metadata': yaml.safe_dump(info, sort_keys=False)})
 
     @contextmanager
     def _io(self):
@@ -138,10 +150,12 @@ class BagWriter:
     def __exit__(self, *exc):
         self.close()
 
-    def _bag_metadata(self):
-        start = self._first or 0
-        duration = (self._last or 0) - start
+    def _bag_metadata(self, placeholder=False):
+        """BagMetadata v9 fields in rosbag2's order (rosbag2_storage/yaml.hpp encode)."""
+        start = _NEVER_NS if placeholder else (self._first or 0)
+        duration = 0 if placeholder else (self._last or 0) - start
         count = sum(t['count'] for t in self._topics.values())
+        topics = {} if placeholder else self._topics
         return {
             'version': 9,
             'storage_identifier': 'mcap',
@@ -154,7 +168,7 @@ class BagWriter:
                                     'offered_qos_profiles': t['qos'],
                                     'type_description_hash': t['hash']},
                  'message_count': t['count']}
-                for name, t in self._topics.items()],
+                for name, t in topics.items()],
             'compression_format': '',
             'compression_mode': '',
             'relative_file_paths': [self.file_name],

@@ -7,6 +7,8 @@ from functools import lru_cache
 
 from rosbags.typesys import Stores, get_typestore
 
+from .schemas import installed_definition
+
 
 @lru_cache(maxsize=1)
 def typestore():
@@ -19,9 +21,11 @@ def message_classes():
     return typestore().types
 
 
+@lru_cache(maxsize=None)
 def schema_text(msgtype):
-    """ros2msg schema: the type's .msg text plus its dependencies, '=' * 80 separated."""
-    return typestore().generate_msgdef(msgtype, ros_version=2)[0]
+    """ros2msg schema as rosbag2 writes it: the installed .msg files (log/schemas.py); rosbags'
+    generated text (no defaults) only where they are not installed."""
+    return installed_definition(msgtype) or typestore().generate_msgdef(msgtype, ros_version=2)[0]
 
 
 def type_hash(msgtype):
