@@ -10,7 +10,7 @@ interface), ``stack_com`` stack axes at the moving centre of mass (where torques
 """
 import numpy as np
 
-from .dynamics.rotation import rotate_to_body
+from .dynamics.rotation import rotate_to_body, rotate_to_body_many
 
 ATTITUDE = 'refuel/attitude'
 ANGULAR_VELOCITY = 'refuel/angular_velocity'
@@ -171,3 +171,46 @@ class MessageBuilder:
 
 def _set(vector, values):
     vector.x, vector.y, vector.z = values
+
+
+def stamps_ns(t):
+    """stamp_ns for an array of sim times (np.rint rounds half to even, as round() does)."""
+    return np.rint(np.asarray(t, dtype=float) * 1e9).astype(np.int64)
+
+
+def message_columns(tr, donor, receiver):
+    """MessageBuilder.messages for every sample of a Trajectory at once: [(topic, {field
+    path: (N,) values})] in publishing order, /clock first; the fields not listed keep the
+    values of MessageBuilder's messages (frame ids, layout, zero covariances). Used by the
+    offline writer (log/batch.py); test_batch_encoding.py checks it gives the same bytes."""
+    ns = stamps_ns(tr.t)
+    sec, nanosec = np.divmod(ns, 1_000_000_000)
+    stamp = {'header.stamp.sec': sec, 'header.stamp.nanosec': nanosec}
+    q = tr.quaternion
+    out = [(CLOCK, {'clock.sec': sec, 'clock.nanosec': nanosec}),
+           (ATTITUDE, {**stamp, **_xyzw('quaternion', q)}),
+           (ANGULAR_VELOCITY, {**stamp, **_xyz('vector', tr.omega)}),
+           (EULER, {**stamp, **_xyz('vector', tr.euler_321)}),
+           (MASS_PROPERTIES, {**stamp, 'inertia.m': tr.mass, **_xyz('inertia.com', tr.com),
+                              **{f'inertia.i{name}': tr.inertia[:, r, c] for name, r, c in (
+                                  ('xx', 0, 0), ('xy', 0, 1), ('xz', 0, 2), ('yy', 1, 1),
+                                  ('yz', 1, 2), ('zz', 2, 2))}}),
+           (TRANSFER, {'data[0]': tr.fuel[:, donor], 'data[1]': tr.fuel[:, receiver],
+                       'data[2]': tr.flow_rate, 'data[3]': tr.transferred})]
+    for source, torque in tr.torques.items():
+        out.append((torque_topic(source), {**stamp, **_xyz('wrench.torque', torque),
+                                           **_xyz('wrench.force', tr.forces[source])}))
+    out.append((ODOMETRY, {**stamp, **_xyz('pose.pose.position', tr.position),
+                           **_xyzw('pose.pose.orientation', q),
+                           **_xyz('twist.twist.linear', rotate_to_body_many(q, tr.velocity)),
+                           **_xyz('twist.twist.angular', tr.omega)}))
+    return out
+
+
+def _xyz(path, values):
+    return {f'{path}.{axis}': values[:, i] for i, axis in enumerate('xyz')}
+
+
+def _xyzw(path, q):
+    """Scalar-first (w, x, y, z) rows as geometry_msgs' x, y, z, w fields."""
+    return {f'{path}.{axis}': q[:, i] for axis, i in (('x', 1), ('y', 2), ('z', 3), ('w', 0))}

@@ -21,8 +21,7 @@ def _script(seed, n_steps=3000):
     t = 1_000_000_000
     for step in range(n_steps):
         t += rng.choice((0, 1, 10_000_000))
-        block = [(k, t + rng.choice((0, 0, -5)), bytes(rng.getrandbits(8)
-                                                      for _ in range(8 + 8 * (k % 3))))
+        block = [(k, t + rng.choice((0, 0, -5)), rng.randbytes(8 + 8 * (k % 3)))
                  for k in range(1, 5) if rng.random() < 0.9]
         calls.append(('block', block))
         if rng.random() < 0.003:

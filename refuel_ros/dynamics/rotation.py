@@ -69,6 +69,15 @@ def rotate_to_body(q, v):
     return tuple(rows[0][i] * v[0] + rows[1][i] * v[1] + rows[2][i] * v[2] for i in range(3))
 
 
+def rotate_to_body_many(q, v):
+    """rotate_to_body for (N, 4) quaternions and (N, 3) vectors, with the same arithmetic in
+    the same order, so each row equals rotate_to_body's result bit for bit."""
+    rows = quat_rows(tuple(np.asarray(q, dtype=float).T))
+    v = np.asarray(v, dtype=float)
+    return np.stack([rows[0][i] * v[:, 0] + rows[1][i] * v[:, 1] + rows[2][i] * v[:, 2]
+                     for i in range(3)], axis=1)
+
+
 def quat_to_matrix(q):
     """R_NB (3, 3) of a unit quaternion q_{N<-B}."""
     return np.array(quat_rows(tuple(float(c) for c in q)))

@@ -14,12 +14,13 @@ Timestamps: log_time = publish_time = the message's sim time in ns (DESIGN.md §
 from contextlib import contextmanager
 from pathlib import Path
 
+import numpy as np
 import yaml
 from mcap.reader import make_reader
-from mcap.writer import CompressionType, Writer
 
 from ..errors import LogWriteError, RefuelError
 from . import types
+from .mcap_writer import McapWriter, message_rows
 
 _INFINITE = {'sec': 9223372036, 'nsec': 854775807}
 _NEVER_NS = 9223372036854775807  # rosbag2's placeholder starting time (INT64_MAX)
@@ -56,7 +57,7 @@ class BagWriter:
         except OSError as exc:
             raise RefuelError(f'{self.path}: cannot create a log here: '
                               f'{exc.strerror or exc}') from None
-        self._mcap = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+        self._mcap = McapWriter(self._file, chunk_size=chunk_size)
         self._topics = {}  # name -> dict(channel, type, qos, hash, count)
         self._schemas = {}
         self._first = None
@@ -79,7 +80,7 @@ class BagWriter:
             text = schema if schema is not None else types.schema_text(msgtype)
             with self._io():
                 self._schemas[msgtype] = self._mcap.register_schema(
-                    name=msgtype, encoding='ros2msg', data=text.encode())
+                    msgtype, 'ros2msg', text.encode())
         qos = qos if qos is not None else [qos_profile()]
         type_hash = type_hash or types.type_hash(msgtype)
         with self._io():
@@ -90,15 +91,34 @@ class BagWriter:
         self._topics[name] = {'channel': channel, 'type': msgtype, 'qos': qos,
                               'hash': type_hash, 'count': 0}
 
-    def write(self, name, t_ns, data, sequence=0):
-        """Append CDR bytes of a registered topic at time t_ns."""
+    def write(self, name, t_ns, data, sequence=0, publish_ns=None):
+        """Append CDR bytes of a registered topic at log time t_ns (publish time publish_ns,
+        by default the same)."""
         topic = self._topics[name]
         with self._io():
-            self._mcap.add_message(channel_id=topic['channel'], log_time=t_ns,
-                                   publish_time=t_ns, sequence=sequence, data=data)
+            self._mcap.add_message(topic['channel'], t_ns, data,
+                                   t_ns if publish_ns is None else publish_ns, sequence)
         topic['count'] += 1
         self._first = t_ns if self._first is None else min(self._first, t_ns)
         self._last = t_ns if self._last is None else max(self._last, t_ns)
+
+    def write_steps(self, names, t_ns, payloads):
+        """Many steps at once: step i is one message of each topic in names, in that order,
+        at t_ns[i] (an int64 array, non-decreasing); payloads[k] is topic k's CDR as an
+        (n, size) uint8 array (log/batch.py)."""
+        if len(t_ns) == 0:
+            return
+        topics = [self._topics[name] for name in names]
+        channels = [t['channel'] for t in topics]
+        rows, sizes = message_rows(channels, t_ns, payloads)
+        with self._io():
+            self._mcap.add_block(rows.reshape(-1), np.tile(sizes, len(t_ns)),
+                                 np.tile(channels, len(t_ns)), np.repeat(t_ns, len(names)))
+        for topic in topics:
+            topic['count'] += len(t_ns)
+        first, last = int(t_ns[0]), int(t_ns[-1])
+        self._first = first if self._first is None else min(self._first, first)
+        self._last = last if self._last is None else max(self._last, last)
 
     def add_metadata(self, name, values):
         """An MCAP metadata record (name, {str: str}) at this point of the file."""
@@ -106,9 +126,10 @@ class BagWriter:
             self._mcap.add_metadata(name, {k: str(v) for k, v in values.items()})
 
     def flush(self):
-        """Push completed chunks to the operating system (a crash then keeps them)."""
+        """Close the open chunk and push everything to the operating system: a crash after
+        this loses nothing written before it (refuel log repair reads whole chunks)."""
         with self._io():
-            self._file.flush()
+            self._mcap.flush()
 
     def close(self):
         """Finish the MCAP file (summary, statistics) and write metadata.yaml."""

@@ -229,3 +229,23 @@ def _message_index(channel, times, offsets, blocks):
     pairs[:, 0], pairs[:, 1] = t[order], o[order]
     body = pairs.tobytes()
     return struct.pack('<BQHI', Opcode.MESSAGE_INDEX, 6 + len(body), channel, len(body)) + body
+
+
+def message_rows(channels, log_times, payloads):
+    """Message records for n steps of one message per channel: (n, bytes per step) uint8,
+    step i holding channels[k]'s record with payloads[k][i] (a (n, size_k) uint8 array) at
+    log_times[i] (publish time the same, sequence 0), in the order of channels; and the
+    record sizes of one step."""
+    n = len(log_times)
+    sizes = [MESSAGE_HEAD_BYTES + p.shape[1] for p in payloads]
+    rows = np.zeros((n, sum(sizes)), dtype=np.uint8)
+    col = 0
+    for channel, size, payload in zip(channels, sizes, payloads):
+        rows[:, col] = Opcode.MESSAGE
+        rows[:, col + 1:col + 9].view('<u8')[:, 0] = size - 9  # record length after it
+        rows[:, col + 9:col + 11].view('<u2')[:, 0] = channel
+        rows[:, col + 15:col + 23].view('<u8')[:, 0] = log_times
+        rows[:, col + 23:col + 31].view('<u8')[:, 0] = log_times
+        rows[:, col + MESSAGE_HEAD_BYTES:col + size] = payload
+        col += size
+    return rows, sizes
