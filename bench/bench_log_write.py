@@ -5,7 +5,9 @@
    three ways in this run: (a) the baseline: MessageBuilder messages serialized one by one
    with rosbags and written with the mcap library's Writer (the path before #9); (b) the same
    messages through BagWriter.write one by one (McapWriter, the live nodes' path); (c)
-   write_trajectory (numpy blocks, log/batch.py). All three files are byte-identical.
+   write_trajectory (numpy blocks, log/batch.py), without refuel/markers as in (a) and (b);
+   (d) the same with a MarkerArray per sample (the default at 1 Hz output). The files of
+   (a), (b) and (c) are byte-identical (test_batch_encoding.py).
 2. `refuel simulate trmm_100 --out` against the same run without --out (wall time, in
    process), the ratio that matters to a user.
 
@@ -64,14 +66,14 @@ def per_message(scenario, tr, library):
     return (time.perf_counter() - start) / (len(tr) * len(topics)) * 1e6
 
 
-def batched(scenario, tr):
+def batched(scenario, tr, markers_hz):
+    """µs per message written (markers, when on, counted as messages too)."""
     from refuel_ros.log import write_trajectory
-    from refuel_ros.messages import output_topics
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
-        write_trajectory(Path(tmp) / 'b', tr, scenario)
+        count = write_trajectory(Path(tmp) / 'b', tr, scenario, markers_hz=markers_hz)
         wall = time.perf_counter() - start
-    return wall / (len(tr) * len(output_topics(tr.torques))) * 1e6
+    return wall / count * 1e6
 
 
 def simulate_ratio():
@@ -96,10 +98,12 @@ def main():
     print(f'{len(tr)} samples of trmm_100, {len(tr.torques) + 7} topics')
     base = per_message(scenario, tr, library=True)
     live = per_message(scenario, tr, library=False)
-    fast = batched(scenario, tr)
+    fast = batched(scenario, tr, markers_hz=0.0)
+    drawn = batched(scenario, tr, markers_hz=10.0)
     print(f'(a) one by one, mcap library   {base:6.2f} µs/message  1.00')
     print(f'(b) one by one, BagWriter      {live:6.2f} µs/message  {live / base:.2f}')
     print(f'(c) write_trajectory (blocks)  {fast:6.2f} µs/message  {fast / base:.3f}')
+    print(f'(d) (c) + refuel/markers each sample (2.8 kB each)  {drawn:6.2f} µs/message')
     times = simulate_ratio()
     a, b = times['without --out'], times['with --out']
     print(f'refuel simulate trmm_100: {a:.2f} s without --out, {b:.2f} s with, ratio '

@@ -137,7 +137,7 @@ def cmd_simulate(args):
         from .log import write_trajectory
         progress = Progress('writing log')
         integrator = f'RK4 dt={args.step}' if args.step else f'DOP853 rtol={args.rtol}'
-        count = write_trajectory(args.out, tr, scenario, progress=progress,
+        count = write_trajectory(args.out, tr, scenario, progress=progress, events=sim.events,
                                  generator='refuel simulate', integrator=integrator,
                                  duration=duration, rate=args.rate, step=args.step,
                                  rtol=args.rtol)
@@ -209,7 +209,7 @@ def cmd_sweep(args):
         print(f'{text:>16s} {duration:11.1f} {tr.transferred[-1]:9.3f} {w[-1] / w[0]:14.6f} '
               f'{tr.inertia[-1, 1, 1] / tr.inertia[0, 1, 1]:15.6f} {h[-1] / h[0] - 1:11.2e}')
         if args.out:
-            write_trajectory(Path(args.out) / f'{key}={text}', tr, scenario,
+            write_trajectory(Path(args.out) / f'{key}={text}', tr, scenario, events=sim.events,
                              generator='refuel simulate', integrator='DOP853 rtol=1e-10',
                              duration=duration, rate=args.rate, step=None, rtol=1e-10)
     return 0

@@ -22,6 +22,9 @@ ODOMETRY = 'refuel/odometry'
 CLOCK = '/clock'
 FLOW_RATE_CMD = 'refuel/flow_rate_cmd'
 CONTROL_TORQUE = 'refuel/control_torque'
+DIAGNOSTICS = '/diagnostics'
+DIAGNOSTICS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
+OK, WARN = 0, 1  # diagnostic_msgs/DiagnosticStatus levels
 
 TYPES = {
     ATTITUDE: 'geometry_msgs/msg/QuaternionStamped',
@@ -134,6 +137,17 @@ class MessageBuilder:
         """The /clock message for sim time t_sim (s)."""
         self.set_stamp(t_sim)
         return self._clock
+
+    def diagnostics(self, t_sim, name, hardware_id, level, message, values):
+        """A /diagnostics DiagnosticArray of one status (values: {key: value}) at t_sim."""
+        t = self.t
+        ns = stamp_ns(t_sim)
+        status = t['diagnostic_msgs/msg/DiagnosticStatus'](
+            level=level, name=name, message=message, hardware_id=hardware_id,
+            values=[t['diagnostic_msgs/msg/KeyValue'](key=str(k), value=str(v))
+                    for k, v in values.items()])
+        header = t['std_msgs/msg/Header'](stamp=self._time(ns), frame_id='')
+        return t[DIAGNOSTICS_TYPE](header=header, status=[status])
 
     def messages(self, sample):
         """[(topic, message)] for one output Sample, in publishing order."""

@@ -73,7 +73,9 @@ def test_the_log_file_equals_one_written_message_by_message(name, tmp_path):
     import refuel_ros.log.bag as bag_module
     from refuel_ros.log import mcap_writer
     from refuel_ros.log.bag import BagWriter, qos_profile
-    from refuel_ros.log.offline import run_metadata
+    from refuel_ros.log.offline import BLOCK_SAMPLES, _summary, live_qos, run_metadata
+    from refuel_ros.markers import MARKERS, MARKERS_TYPE, MarkerBuilder
+    from refuel_ros.messages import DIAGNOSTICS, DIAGNOSTICS_TYPE
 
     class LibraryWriter:
         """The mcap library's Writer behind BagWriter's calls (one message at a time)."""
@@ -96,14 +98,25 @@ def test_the_log_file_equals_one_written_message_by_message(name, tmp_path):
         topics = output_topics(tr.torques)
         with BagWriter(tmp_path / 'plain' / 'fast', run_metadata(scenario)) as bag:
             for topic, msgtype in topics.items():
-                qos = [qos_profile(reliable=False, depth=1)] if topic == CLOCK else None
-                bag.add_topic(absolute(topic), msgtype, qos=qos)
-            for i in range(len(tr)):
-                sample = tr.sample(i)
-                ns = stamp_ns(sample.t)
-                bag.write(CLOCK, ns, types.serialize(builder.clock(sample.t), topics[CLOCK]))
-                for topic, msg in builder.messages(sample):
-                    bag.write(absolute(topic), ns, types.serialize(msg, topics[topic]))
+                bag.add_topic(absolute(topic), msgtype, qos=live_qos())
+            bag.add_topic('/' + MARKERS, MARKERS_TYPE, qos=live_qos())
+            bag.add_topic(DIAGNOSTICS, DIAGNOSTICS_TYPE, qos=[qos_profile(depth=10)])
+            picture = MarkerBuilder(types.message_classes(), scenario)
+            for start in range(0, len(tr), BLOCK_SAMPLES):  # markers after each block
+                block = range(start, min(start + BLOCK_SAMPLES, len(tr)))
+                for i in block:
+                    sample = tr.sample(i)
+                    ns = stamp_ns(sample.t)
+                    bag.write(CLOCK, ns, types.serialize(builder.clock(sample.t),
+                                                         topics[CLOCK]))
+                    for topic, msg in builder.messages(sample):
+                        bag.write(absolute(topic), ns, types.serialize(msg, topics[topic]))
+                for i in block:  # 0.1 s samples, markers at 10 Hz: every one
+                    sample = tr.sample(i)
+                    bag.write('/' + MARKERS, stamp_ns(sample.t),
+                              types.serialize(picture.markers(sample), MARKERS_TYPE))
+            bag.write(DIAGNOSTICS, ns, types.serialize(_summary(builder, scenario, sample, ()),
+                                                       DIAGNOSTICS_TYPE))
     finally:
         bag_module.McapWriter = saved
     assert mcap_writer.McapWriter is saved

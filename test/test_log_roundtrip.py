@@ -31,7 +31,8 @@ def test_log_is_a_rosbag2_directory_with_consistent_metadata(run):
     bag = BagReader(path)
     for entry in meta['topics_with_message_count']:
         name = entry['topic_metadata']['name']
-        assert entry['message_count'] == bag.counts[name] == len(tr)
+        expected = 1 if name == '/diagnostics' else len(tr)  # one closing summary
+        assert entry['message_count'] == bag.counts[name] == expected
         assert entry['topic_metadata']['type_description_hash'].startswith('RIHS01_')
     assert meta['duration']['nanoseconds'] == 60_000_000_000
 

@@ -33,7 +33,8 @@ def _spin_until(executor, predicate, tick=None, timeout=30.0):
 
 def test_recorder_keeps_every_message_byte_identical(ros_context, tmp_path):
     """sim_node records itself in-process (ground truth); recorder_node records over DDS:
-    200 steps later both hold the same messages, in order, none lost."""
+    200 steps later both hold the same messages, in order, none lost, from step 0 (the
+    recorder matched while the node held step 0, and is sent the transient-local history)."""
     truth, live = tmp_path / 'truth', tmp_path / 'live'
     executor = SingleThreadedExecutor(context=ros_context)
     recorder = RecorderNode(context=ros_context, parameter_overrides=[
@@ -61,21 +62,11 @@ def test_recorder_keeps_every_message_byte_identical(ros_context, tmp_path):
     truth_bag, live_bag = BagReader(truth), BagReader(live)
     assert _metadata_counts(live) == live_bag.counts
     for topic in topics:
-        recorded = [_canonical(live_bag, topic, d) for _, _, d in live_bag.raw_messages([topic])]
-        expected = [_canonical(truth_bag, topic, d)
-                    for _, _, d in truth_bag.raw_messages([topic])][-200:]
-        if topic == '/clock':  # best effort: may lose samples, never reorders or changes them
-            assert set(recorded) <= set(expected) and len(recorded) > 150
-        else:
-            assert recorded == expected, topic
+        recorded = [d for _, _, d in live_bag.raw_messages([topic])]
+        expected = [d for _, _, d in truth_bag.raw_messages([topic])]
+        assert recorded == expected, topic  # the very bytes, /clock included
+        assert len(recorded) == 201
         assert live_bag.topics[topic] == truth_bag.topics[topic]
-
-
-def _canonical(bag, topic, data):
-    """CDR with padding zeroed: Fast CDR leaves padding bytes uninitialised, so the same
-    message may differ there; a rosbags decode/encode round trip zeroes them."""
-    from refuel_ros.log import types
-    return types.serialize(types.deserialize(data, bag.topics[topic]), bag.topics[topic])
 
 
 def _metadata_counts(path):
@@ -111,6 +102,8 @@ def test_replay_into_recorder_reproduces_messages_and_timing(ros_context, tmp_pa
     for topic in original.topics:
         a = [d for _, _, d in original.raw_messages([topic])]
         b = [d for _, _, d in again.raw_messages([topic])]
+        if topic == '/diagnostics':  # the recorder's own status is on it too
+            b = [d for d in b if b'refuel simulate' in d]
         assert a == b, topic
     times = np.array([t for _, t, _ in again.raw_messages(['/refuel/attitude'])]) * 1e-9
     np.testing.assert_allclose(np.diff(times), 0.2 / 10.0, atol=0.01)  # 5 Hz log at 10x

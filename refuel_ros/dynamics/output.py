@@ -114,6 +114,13 @@ class Trajectory:
             values[name] = {k: v[sl] for k, v in getattr(self, name).items()}
         return Trajectory(tank_names=self.tank_names, euler_frame=self.euler_frame, **values)
 
+    def take(self, indices):
+        """The samples at indices (an integer array) as a Trajectory."""
+        values = {name: getattr(self, name)[indices] for name in _ARRAYS}
+        for name in _MAPS:
+            values[name] = {k: v[indices] for k, v in getattr(self, name).items()}
+        return Trajectory(tank_names=self.tank_names, euler_frame=self.euler_frame, **values)
+
     @classmethod
     def concatenate(cls, parts):
         """Join trajectories sample-wise, in order."""

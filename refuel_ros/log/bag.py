@@ -11,6 +11,7 @@ open as a placeholder and once at close; its reader takes the last. Only metadat
 the same fields in ``rosbag2_bagfile_information``.
 Timestamps: log_time = publish_time = the message's sim time in ns (DESIGN.md §4).
 """
+import json
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -38,6 +39,18 @@ def qos_profile(reliable=True, transient_local=False, depth=10):
         'deadline': dict(_INFINITE), 'lifespan': dict(_INFINITE), 'liveliness': 'automatic',
         'liveliness_lease_duration': dict(_INFINITE), 'avoid_ros_namespace_conventions': False,
     }
+
+
+_QOS_YAML = {}  # JSON of a profile list -> its YAML
+
+
+def _qos_yaml(qos):
+    """offered_qos_profiles as the YAML string rosbag2 keeps in channel metadata (dumping
+    costs ~10 ms, and most topics of a log share one profile list)."""
+    key = json.dumps(qos, sort_keys=True)
+    if key not in _QOS_YAML:
+        _QOS_YAML[key] = yaml.safe_dump(qos, sort_keys=False)
+    return _QOS_YAML[key]
 
 
 class BagWriter:
@@ -86,7 +99,7 @@ class BagWriter:
         with self._io():
             channel = self._mcap.register_channel(
                 topic=name, message_encoding='cdr', schema_id=self._schemas[msgtype],
-                metadata={'offered_qos_profiles': yaml.safe_dump(qos, sort_keys=False),
+                metadata={'offered_qos_profiles': _qos_yaml(qos),
                           'topic_type_hash': type_hash})
         self._topics[name] = {'channel': channel, 'type': msgtype, 'qos': qos,
                               'hash': type_hash, 'count': 0}

@@ -24,7 +24,8 @@ _PRIMITIVES = {  # name: (bytes, numpy dtype)
 class BatchEncoder:
     """encode(n, {field path: (n,) values}) -> (n, size) uint8 CDR rows of msgtype, equal to
     the template message with those fields replaced. Paths: 'header.stamp.sec', 'vector.x',
-    'pose.covariance[3]', 'data[0]'."""
+    'pose.covariance[3]', 'data[0]', 'markers[2].text' (a string: bytes values of the
+    template's length, since the length prefix is the template's)."""
 
     def __init__(self, msgtype, template):
         self.msgtype = msgtype
@@ -70,7 +71,11 @@ def _field(kind, detail, value, pos, path, fields):
         if base in ('string', 'wstring'):
             if base == 'wstring':
                 raise NotImplementedError(f'{path}: wstring')
-            return _align(pos, 4) + 4 + len(value.encode()) + 1
+            size = len(value.encode())
+            pos = _align(pos, 4) + 4
+            if size:  # its bytes (values of exactly this length: the length prefix is fixed)
+                fields.append((path, pos, f'S{size}'))
+            return pos + size + 1
         size, dtype = _PRIMITIVES[base]
         pos = _align(pos, size)
         fields.append((path, pos, dtype))

@@ -3,12 +3,17 @@
 Run:  ros2 run refuel_ros recorder_node --ros-args -p output:=runs/live
 
 Subscriptions are raw (the CDR bytes as received, no deserialise/re-serialise), with QoS
-matched to the publishers (reliable only if every publisher offers it; transient_local only if
-every publisher offers it). The graph is scanned every ``discovery_period_s`` so publishers that
-appear later are recorded too. Log time is the recorder's clock at reception (wall time, or sim
-time with use_sim_time:=true), as rosbag2 does. SIGINT/SIGTERM finalise the log; after a
-SIGKILL, ``refuel log repair`` rebuilds it from the chunks already on disk.
+matched to the publishers as rosbag2's recorder matches them (reliable only if every publisher
+offers it; transient_local only if every publisher offers it, and then the publisher's history
+arrives first: sim_node offers its state that way, so a recorder that matches late still has
+the run from step 0). Each topic's offered QoS is kept in the log as discovery reports it,
+one entry per publisher. The graph is scanned every ``discovery_period_s`` so publishers that
+appear later are recorded too. Log time is the recorder's clock at reception (wall time, or
+sim time with use_sim_time:=true), as rosbag2 does; publish time is the DDS source timestamp.
+The open chunk is closed every ``flush_period_s`` (wall), so a SIGKILL loses at most that
+much: ``refuel log repair`` rebuilds the log from the chunks on disk. SIGINT/SIGTERM finalise.
 """
+from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -17,8 +22,9 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor
 
 from ..errors import RefuelError
-from ..log.bag import BagWriter, qos_profile
+from ..log.bag import BagWriter
 from .lifetime import declare, run_node, say, spin
+from .recording import offered_qos
 from .types import RclpyTypes
 
 DEFAULT_TOPICS = ('/clock', '/diagnostics')  # plus every topic under refuel/ (namespaced)
@@ -37,7 +43,10 @@ class RecorderNode(Node):
         declare(self, 'topics', [''], _descriptor(
             'topics to record; empty: every refuel/* topic, /clock and /diagnostics'))
         declare(self, 'all_topics', False, _descriptor('record every topic'))
-        declare(self, 'discovery_period_s', 1.0, _descriptor('wall seconds between graph scans'))
+        declare(self, 'discovery_period_s', 0.25, _descriptor(
+            'wall seconds between graph scans for new topics'))
+        declare(self, 'flush_period_s', 1.0, _descriptor(
+            'wall seconds between chunk closes: the most a SIGKILL can lose (0: by size only)'))
         declare(self, 'status_period_s', 5.0, _descriptor('status line period'))
         output = self.get_parameter('output').value
         if not output:
@@ -51,11 +60,18 @@ class RecorderNode(Node):
         self.bytes = 0
         self.lost = {}  # topic -> messages the middleware reports lost before we took them
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_timer(1.0, self._publish_diagnostics)
-        self.create_timer(self.get_parameter('discovery_period_s').value, self._discover)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)  # wall periods, also with sim time
+        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        self.create_timer(_positive(self, 'discovery_period_s'), self._discover, clock=steady)
+        self.flushes = 0
+        if self.get_parameter('flush_period_s').value < 0.0:
+            raise RefuelError('parameter flush_period_s must be >= 0 (0: close chunks by size '
+                              'only)')
+        if self.get_parameter('flush_period_s').value > 0.0:
+            self.create_timer(_positive(self, 'flush_period_s'), self._flush, clock=steady)
         period = self.get_parameter('status_period_s').value
         if period > 0.0:
-            self.create_timer(period, self._log_status)
+            self.create_timer(period, self._log_status, clock=steady)
         self._discover()
         self.get_logger().info(f'recording to {output}')
 
@@ -91,19 +107,17 @@ class RecorderNode(Node):
                          else ReliabilityPolicy.BEST_EFFORT,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
                          else DurabilityPolicy.VOLATILE)
-        self.bag.add_topic(name, msgtype, type_hash=str(infos[0].topic_type_hash), qos=[
-            qos_profile(reliable=q.reliability == ReliabilityPolicy.RELIABLE,
-                        transient_local=q.durability == DurabilityPolicy.TRANSIENT_LOCAL,
-                        depth=0) for q in offered])
+        self.bag.add_topic(name, msgtype, type_hash=str(infos[0].topic_type_hash),
+                           qos=[offered_qos(q) for q in offered])
         self.lost[name] = 0
         events = SubscriptionEventCallbacks(
             message_lost=lambda info, n=name: self._on_lost(n, info))
         self.subscribed[name] = self.create_subscription(
-            msg_class, name, lambda data, n=name: self._on_message(n, data), qos, raw=True,
-            event_callbacks=events)
+            msg_class, name, lambda data, info, n=name: self._on_message(n, data, info), qos,
+            raw=True, event_callbacks=events)
         self.get_logger().info(f'recording {name} [{msgtype}]')
 
-    def _on_message(self, name, data):
+    def _on_message(self, name, data, info):
         """Write one message, then drain whatever else is queued on the topic.
 
         The executor costs far more per callback than writing a message does (task, guard
@@ -111,7 +125,7 @@ class RecorderNode(Node):
         executor makes, lets one callback record a burst.
         """
         now = self.get_clock().now().nanoseconds
-        self._write(name, now, data)
+        self._write(name, now, data, info)
         sub = self.subscribed.get(name)
         if sub is None:
             return
@@ -120,7 +134,7 @@ class RecorderNode(Node):
                 taken = sub.handle.take_message(sub.msg_type, True)
                 if taken is None:
                     return
-                self._write(name, now, taken[0])
+                self._write(name, now, *taken)
 
     def _on_lost(self, name, info):
         """The middleware's message-lost event (as rosbag2's recorder counts them)."""
@@ -143,13 +157,16 @@ class RecorderNode(Node):
         msg.header.stamp = self.get_clock().now().to_msg()
         self.diagnostics_pub.publish(msg)
 
-    def _write(self, name, t_ns, data):
-        self.bag.write(name, t_ns, data)
+    def _write(self, name, t_ns, data, info):
+        self.bag.write(name, t_ns, data, publish_ns=info.get('source_timestamp') or t_ns)
         self.count += 1
         self.bytes += len(data)
 
-    def _log_status(self):
+    def _flush(self):
         self.bag.flush()
+        self.flushes += 1
+
+    def _log_status(self):
         recorded = sum(1 for s in self.subscribed.values() if s is not None)
         self.get_logger().info(f'{self.count} messages, {self.bytes / 1e6:.2f} MB from '
                                f'{recorded} topics')
@@ -164,6 +181,13 @@ class RecorderNode(Node):
         self.bag.close()
         say(self, f'log finalised: {self.count} messages' + (
             f', {lost} lost in the middleware before recording' if lost else ''))
+
+
+def _positive(node, name):
+    value = node.get_parameter(name).value
+    if not value > 0.0:
+        raise RefuelError(f'parameter {name} must be > 0, got {value}')
+    return value
 
 
 def main(args=None, signals=None):

@@ -2,8 +2,24 @@
 written with the log writer straight from the node, so nothing a DDS hop drops is missing."""
 from rclpy.serialization import serialize_message
 
-from ..log.bag import RESET_RECORD, BagWriter, qos_profile
+from ..log.bag import RESET_RECORD, BagWriter
 from ..log.offline import run_metadata
+
+
+def offered_qos(profile):
+    """An rclpy QoSProfile as one rosbag2 v9 offered_qos_profiles entry, as it is: policy
+    names as rmw's *_to_str spells them (keep_last, best_effort, transient_local, unknown,
+    ...), durations in sec/nsec (rosbag2_storage qos.cpp encode)."""
+    def duration(d):
+        sec, nsec = divmod(d.nanoseconds, 1_000_000_000)
+        return {'sec': sec, 'nsec': nsec}
+    return {'history': profile.history.name.lower(), 'depth': profile.depth,
+            'reliability': profile.reliability.name.lower(),
+            'durability': profile.durability.name.lower(),
+            'deadline': duration(profile.deadline), 'lifespan': duration(profile.lifespan),
+            'liveliness': profile.liveliness.name.lower(),
+            'liveliness_lease_duration': duration(profile.liveliness_lease_duration),
+            'avoid_ros_namespace_conventions': bool(profile.avoid_ros_namespace_conventions)}
 
 
 class NodeRecording:
@@ -14,12 +30,25 @@ class NodeRecording:
         self.count = 0
         self.resets = 0
 
-    def add_topic(self, name, msgtype, reliable=True, depth=10):
-        self.bag.add_topic(name, msgtype, qos=[qos_profile(reliable=reliable, depth=depth)])
+    def add_topic(self, name, msgtype, qos):
+        """Register a topic with the rclpy QoSProfile its publisher offers (or, for an input,
+        the subscription's)."""
+        self.bag.add_topic(name, msgtype, qos=[offered_qos(qos)])
 
     def write(self, name, t_ns, message):
-        self.bag.write(name, t_ns, serialize_message(message))
+        """Serialize and write message; returns its CDR bytes (for the node to publish: Fast
+        CDR leaves padding bytes uninitialised, so only these very bytes on the wire make a
+        recorder's log equal to this one byte for byte). They are zero-padded to a multiple
+        of 4 bytes, as a DDS reader receives every sample; CDR readers ignore the tail."""
+        data = serialize_message(message)
+        data += bytes(-len(data) % 4)  # Fast DDS pads every sample to 4 bytes on the wire
+        self.bag.write(name, t_ns, data)
         self.count += 1
+        return data
+
+    def flush(self):
+        """Close the open chunk: a SIGKILL after this loses nothing written before it."""
+        self.bag.flush()
 
     def note_reset(self, t_ns):
         """Mark a refuel/reset call (at sim time t_ns before it): refuel resim needs to know

@@ -8,6 +8,7 @@ never on sim time, so it must not be given use_sim_time. The integration loop ru
 thread and spins the executor between steps (ROS2.md §2.4): this keeps a lockstep wait from
 blocking the subscription that ends it.
 """
+import collections
 import copy
 import math
 import os
@@ -18,7 +19,8 @@ from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.duration import Duration
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -33,6 +35,7 @@ from ..dynamics import Simulator
 from ..errors import LogWriteError, RefuelError, fold
 from ..messages import (
     CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, MessageBuilder, output_topics, stamp_ns)
+from ..markers import MARKERS, MarkerBuilder
 from ..scenario import DEFAULT_SCENARIO, load_scenario
 from .lifetime import CallbackGuard, declare, run_node, say
 from .recording import NodeRecording
@@ -40,6 +43,7 @@ from .types import RclpyTypes
 from .warnings import Recent, Throttle
 
 LOCKSTEP_REPUBLISH_S = 1.0  # wall seconds between re-publications while no controller answers
+ACK_WAIT_S = 2.0  # wall seconds at exit for reliable subscribers to take the last steps
 SPIN_PERIOD_S = 0.005  # running flat out, serve callbacks at least this often (wall seconds)
 
 
@@ -92,6 +96,8 @@ PARAMETERS = {
         integer_range=[IntegerRange(from_value=1, to_value=100000, step=1)])),
     'status_period_s': (5.0, _float_range(0.0, 3600.0, 'wall seconds between status log '
                                           'lines (0: none)', read_only=True)),
+    'markers_hz': (10.0, _float_range(0.0, 100.0, 'refuel/markers (the stack drawn for RViz '
+                                      'and Foxglove) per wall second, at most; 0: none')),
 }
 
 
@@ -135,6 +141,10 @@ class SimNode(Node):
         self.types = RclpyTypes()
         self.builder = MessageBuilder(self.types, self.scenario.tank_index(tr.source),
                                       self.scenario.tank_index(tr.target), self.torque_sources)
+        self.picture = MarkerBuilder(self.types, self.scenario)
+        self.markers_hz = p['markers_hz']
+        self._markers_due = 0.0  # monotonic time from which the next markers may go out
+        self.markers_sent = collections.deque(maxlen=1000)  # when they went out (monotonic)
         self._create_interfaces(p)
         self.recording = None
         self.recording_error = None
@@ -164,23 +174,28 @@ class SimNode(Node):
                        else ReliabilityPolicy.BEST_EFFORT)
         # Deep: a reliable reader that stalls (a recorder on a loaded machine) is re-sent what
         # it missed from this history; at depth 10 a 30 ms stall at 1 200 steps/s lost steps.
-        state_qos = QoSProfile(depth=p['state_depth'], reliability=reliability)
-        clock_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
-                               history=HistoryPolicy.KEEP_LAST)
+        # Transient local: a recorder that matches after discovery (0.3-2.7 s here) is sent
+        # the history first, so it has the run from step 0. /clock alike: a best-effort,
+        # volatile clock subscriber (rclpy's) matches and is unaffected.
+        state_qos = QoSProfile(depth=p['state_depth'], reliability=reliability,
+                               durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.pubs = {}
         for topic, msgtype in output_topics(self.torque_sources).items():
-            qos = clock_qos if topic == CLOCK else state_qos
-            self.pubs[topic] = self.create_publisher(self.types[msgtype], topic, qos)
+            self.pubs[topic] = self.create_publisher(self.types[msgtype], topic, state_qos)
+        self.markers_pub = self.create_publisher(self.types['visualization_msgs/msg/MarkerArray'],
+                                                 MARKERS, state_qos)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.input_events = {'incompatible_qos': 0, 'messages_lost': 0}
         events = SubscriptionEventCallbacks(
             incompatible_qos=self.guard(self._on_incompatible_qos),
             message_lost=self.guard(self._on_message_lost))
-        self.create_subscription(Vector3Stamped, CONTROL_TORQUE,
-                                 self.guard(self._on_control_torque), 10,
-                                 event_callbacks=events)
-        self.create_subscription(Float64, FLOW_RATE_CMD, self.guard(self._on_flow_rate), 10,
-                                 event_callbacks=events)
+        self.inputs = {
+            CONTROL_TORQUE: self.create_subscription(
+                Vector3Stamped, CONTROL_TORQUE, self.guard(self._on_control_torque), 10,
+                event_callbacks=events),
+            FLOW_RATE_CMD: self.create_subscription(
+                Float64, FLOW_RATE_CMD, self.guard(self._on_flow_rate), 10,
+                event_callbacks=events)}
         self.create_service(Trigger, 'refuel/reset', self.guard(self._on_reset))
         self.create_service(SetBool, 'refuel/pause', self.guard(self._on_pause))
         self.create_service(Trigger, 'refuel/step', self.guard(self._on_step))
@@ -191,13 +206,17 @@ class SimNode(Node):
 
     def _register_recording(self):
         for topic, msgtype in output_topics(self.torque_sources).items():
-            qos = self.pubs[topic].qos_profile
             self.recording.add_topic(self.pubs[topic].topic_name, msgtype,
-                                     reliable=qos.reliability == ReliabilityPolicy.RELIABLE,
-                                     depth=qos.depth)
-        self.recording.add_topic(self._resolve(CONTROL_TORQUE),
-                                 'geometry_msgs/msg/Vector3Stamped')
-        self.recording.add_topic(self._resolve(FLOW_RATE_CMD), 'std_msgs/msg/Float64')
+                                     self.pubs[topic].qos_profile)
+        self.recording.add_topic(self.markers_pub.topic_name,
+                                 'visualization_msgs/msg/MarkerArray',
+                                 self.markers_pub.qos_profile)
+        self.recording.add_topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray',
+                                 self.diagnostics_pub.qos_profile)
+        for topic, msgtype in ((CONTROL_TORQUE, 'geometry_msgs/msg/Vector3Stamped'),
+                               (FLOW_RATE_CMD, 'std_msgs/msg/Float64')):
+            self.recording.add_topic(self._resolve(topic), msgtype,
+                                     self.inputs[topic].qos_profile)
 
     def _resolve(self, topic):
         return self.resolve_topic_name(topic)
@@ -220,6 +239,8 @@ class SimNode(Node):
                 self.commands.control_timeout = param.value
             elif param.name == 'max_control_torque':
                 self.commands.max_torque = param.value
+            elif param.name == 'markers_hz':
+                self.markers_hz = param.value
         return SetParametersResult(successful=True)
 
     # ----------------------------------------------------------------------------- callbacks
@@ -291,13 +312,15 @@ class SimNode(Node):
         self._record(self._resolve(topic), stamp_ns(self.sim.t), msg)
 
     def _record(self, name, t_ns, msg):
-        """Write to the recording; a write error (disk full) ends the recording, not the run."""
+        """Write to the recording and return the CDR bytes written (None when not recording);
+        a write error (disk full) ends the recording, not the run."""
         if self.recording is None:
-            return
+            return None
         try:
-            self.recording.write(name, t_ns, msg)
+            return self.recording.write(name, t_ns, msg)
         except LogWriteError as exc:
             self._record_failed(exc)
+            return None
 
     def _record_failed(self, exc):
         self.recording_error = str(exc)
@@ -388,15 +411,29 @@ class SimNode(Node):
 
     def _publish(self, sample):
         """Publish one step's outputs; record them all first, so that a signal landing
-        mid-publish (rcl then raises) never leaves a step half-recorded."""
+        mid-publish (rcl then raises) never leaves a step half-recorded. When recording, the
+        recorded bytes are what is published (serialized once, not twice)."""
         out = [(CLOCK, self.builder.clock(sample.t))] if self.publish_clock else []
         out += self.builder.messages(sample)
         if self.recording is not None:
             ns = stamp_ns(sample.t)
-            for topic, msg in out:
-                self._record(self.pubs[topic].topic_name, ns, msg)
+            out = [(topic, self._record(self.pubs[topic].topic_name, ns, msg) or msg)
+                   for topic, msg in out]
         for topic, msg in out:
             self.pubs[topic].publish(msg)
+        self._publish_markers(sample)
+
+    def _publish_markers(self, sample):
+        """refuel/markers at most markers_hz per wall second (drawing costs ~1 ms, far more
+        than a step), always for step 0."""
+        now = time.monotonic()
+        if self.markers_hz <= 0.0 or (now < self._markers_due and self.steps > 0):
+            return
+        self._markers_due = now + 1.0 / self.markers_hz
+        self.markers_sent.append(now)
+        msg = self.picture.markers(sample)
+        self.markers_pub.publish(self._record(self.markers_pub.topic_name,
+                                              stamp_ns(sample.t), msg) or msg)
 
     # ----------------------------------------------------------------------------- reporting
 
@@ -463,7 +500,12 @@ class SimNode(Node):
         msg = DiagnosticArray(status=[status])
         ns = stamp_ns(self.sim.t)
         msg.header.stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-        self.diagnostics_pub.publish(msg)
+        self.diagnostics_pub.publish(self._record('/diagnostics', ns, msg) or msg)
+        if self.recording is not None:  # at most 1 s of the recording is lost to a SIGKILL
+            try:
+                self.recording.flush()
+            except LogWriteError as exc:
+                self._record_failed(exc)
 
     def _log_status(self):
         omega = self.sim.omega
@@ -490,7 +532,9 @@ class SimNode(Node):
             executor.spin_once(timeout_sec=min(wait, max_wait))
 
     def close(self):
-        """Finalise an active recording (safe to call twice, also after rclpy shut down)."""
+        """Let reliable subscribers (a recorder) take what was published, then finalise an
+        active recording (safe to call twice, also after rclpy shut down)."""
+        self._wait_for_acks()
         if self.recording is not None:
             recording, self.recording = self.recording, None
             say(self, f'finalising the recording ({recording.count} messages)')
@@ -499,6 +543,20 @@ class SimNode(Node):
                 say(self, f'recording finalised ({recording.count} messages)')
             except LogWriteError as exc:
                 say(self, f'recording could not be finalised: {exc}')
+
+    def _wait_for_acks(self):
+        """A reliable reader still taking the last steps loses them if the writer goes now;
+        wait for its acknowledgements, ACK_WAIT_S at most in all (a dead reader must not
+        hold the exit)."""
+        if not self.context.ok():
+            return
+        deadline = time.monotonic() + ACK_WAIT_S
+        for pub in self.pubs.values():
+            left = deadline - time.monotonic()
+            if left <= 0.0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                say(self, 'exiting before every reliable subscriber acknowledged the last '
+                    f'steps (waited {ACK_WAIT_S:g} s)')
+                return
 
 
 class NameCheck:

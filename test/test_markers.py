@@ -1,0 +1,130 @@
+"""refuel/markers: the picture follows the physics (closed forms on known attitudes and
+states), live (rclpy) and offline (rosbags, numpy blocks) markers are the same, and sim_node
+publishes them in frame eci at most markers_hz per wall second."""
+import math
+
+import numpy as np
+import pytest
+
+from refuel_ros.dynamics import Simulator
+from refuel_ros.log import BagReader, types, write_trajectory
+from refuel_ros.log.batch import BatchEncoder
+from refuel_ros.markers import ARROW, CUBE, MARKERS_TYPE, TEXT, MarkerBuilder
+from refuel_ros.scenario import load_scenario, parse_scenario
+
+import yaml
+
+
+def _turned(name, yaw_deg):
+    """A mission scenario at rest with attitude yaw_deg about eci z (no environment)."""
+    data = yaml.safe_load(open(load_scenario(name).source))
+    data['attitude'] = {'frame': 'eci', 'euler_321_deg': [0.0, 0.0, yaw_deg],
+                        'angular_velocity': [0.0, 0.0, 0.02]}
+    data['environment'] = {'gravity_gradient': False, 'drag': False, 'srp': False,
+                           'plume': False}
+    return parse_scenario(yaml.safe_dump(data), source='<markers test>')
+
+
+def _by_ns(array):
+    out = {}
+    for m in array.markers:
+        out.setdefault(m.ns, []).append(m)
+    return out
+
+
+def _p(point):
+    return np.array([point.x, point.y, point.z])
+
+
+def test_bodies_sit_where_the_attitude_puts_them():
+    scenario = _turned('trmm_100', 90.0)  # stack x -> eci y
+    sample = Simulator(scenario).sample()
+    markers = _by_ns(MarkerBuilder(types.message_classes(), scenario).markers(sample))
+    com = np.array(sample.com)
+    for marker, body in zip(markers['bodies'], scenario.bodies):
+        d = np.array(body.position) - com  # stack frame, about the COM
+        expected = np.array([-d[1], d[0], d[2]])  # a 90° yaw about z
+        np.testing.assert_allclose(_p(marker.pose.position), expected, atol=1e-12)
+        assert marker.type == CUBE and marker.header.frame_id == 'eci'
+        q = marker.pose.orientation
+        assert (q.w, q.z) == pytest.approx((math.sqrt(0.5), math.sqrt(0.5)), abs=1e-12)
+        assert tuple([marker.scale.x, marker.scale.y, marker.scale.z]) == body.shape.size
+    np.testing.assert_allclose(_p(markers['com'][0].pose.position), 0.0)
+
+
+def test_arrows_point_along_omega_h_and_torque_and_the_legend_gives_their_size():
+    scenario = _turned('oe_astro_nextsat', 30.0)
+    sample = Simulator(scenario).sample()
+    builder = MarkerBuilder(types.message_classes(), scenario)
+    markers = _by_ns(builder.markers(sample))
+    yaw = math.radians(30.0)
+    rot = np.array([[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0],
+                    [0, 0, 1]])
+    omega_eci = rot @ np.array(sample.omega)
+    arrow = markers['omega'][0]
+    assert arrow.type == ARROW
+    tip = _p(arrow.points[1])
+    np.testing.assert_allclose(tip / np.linalg.norm(tip), omega_eci / np.linalg.norm(omega_eci),
+                               atol=1e-12)
+    h = np.array(sample.angular_momentum)
+    tip = _p(markers['angular_momentum'][0].points[1])
+    np.testing.assert_allclose(np.cross(tip, h), 0.0, atol=1e-9 * np.linalg.norm(h))
+    assert np.dot(tip, h) > 0
+    legend = markers['legend'][0]
+    assert legend.type == TEXT
+    assert f'{np.linalg.norm(sample.omega):.4g} rad/s' in legend.text
+    assert f'{np.linalg.norm(h):.4g} N m s' in legend.text
+
+
+def test_tanks_go_from_red_to_green_as_they_fill():
+    scenario = load_scenario('trmm_100')
+    sim = Simulator(scenario)
+    tr = sim.advance(2000.0, 100.0)
+    columns = MarkerBuilder(types.message_classes(), scenario).columns(tr)
+    k = len(scenario.bodies) + scenario.tank_index(scenario.transfer.target)
+    fill = tr.fuel[:, scenario.tank_index(scenario.transfer.target)] / \
+        scenario.tanks[scenario.tank_index(scenario.transfer.target)].capacity
+    np.testing.assert_allclose(columns[f'markers[{k}].color.g'], fill)
+    np.testing.assert_allclose(columns[f'markers[{k}].color.r'], 1.0 - fill)
+    assert np.all(np.diff(columns[f'markers[{k}].scale.x']) > 0)  # the receiver grows
+
+
+def test_live_and_offline_markers_are_the_same_message():
+    pytest.importorskip('rclpy')
+    from refuel_ros.ros.types import RclpyTypes
+    from rclpy.serialization import serialize_message
+    scenario = load_scenario('centaur_10')
+    tr = Simulator(scenario).advance(30.0, 1.0)
+    offline = MarkerBuilder(types.message_classes(), scenario)
+    live = MarkerBuilder(RclpyTypes(), scenario)
+    encoder = BatchEncoder(MARKERS_TYPE, offline.markers(tr.sample(0)))
+    rows = encoder.encode(len(tr), offline.columns(tr))
+    for i in range(len(tr)):
+        data = serialize_message(live.markers(tr.sample(i)))
+        canonical = types.serialize(types.deserialize(data, MARKERS_TYPE), MARKERS_TYPE)
+        assert rows[i].tobytes() == canonical  # equal up to Fast CDR's padding bytes
+
+
+def test_offline_logs_carry_markers(tmp_path):
+    scenario = load_scenario('oe_astro_nextsat')
+    tr = Simulator(scenario).advance(20.0, 0.05)  # 20 Hz output, markers at 10 Hz
+    write_trajectory(tmp_path / 'm', tr, scenario)
+    bag = BagReader(tmp_path / 'm')
+    assert bag.counts['/refuel/markers'] == 201
+    t = [ns for _, ns, _ in bag.raw_messages(['/refuel/markers'])]
+    assert np.allclose(np.diff(t), 100_000_000)
+
+
+@pytest.mark.ros
+def test_sim_node_publishes_markers_at_most_markers_hz(harness):
+    pytest.importorskip('rclpy')
+    from visualization_msgs.msg import MarkerArray
+    h = harness(real_time_factor=0.0, markers_hz=5.0)
+    got = []
+    h.probe.create_subscription(MarkerArray, 'refuel/markers', got.append, 100)
+    h.spin_until(lambda: len(h.node.markers_sent) >= 4)
+    sent = np.array(h.node.markers_sent)
+    assert np.all(np.diff(sent) >= 1.0 / 5.0)  # the node's own send times
+    assert h.node.steps > 10 * len(sent)  # flat out: most steps carry none
+    h.spin_until(lambda: len(got) >= 1)
+    assert all(m.header.frame_id == 'eci' for m in got[0].markers)

@@ -1,0 +1,145 @@
+"""recorder_node as users run it (processes, real DDS): started before sim_node it has the run
+from step 0, equal byte for byte to sim_node's own recording; started later it has every step
+from its start with no gap; killed, it loses at most about flush_period_s."""
+import os
+import select
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from refuel_ros.log import BagReader
+from refuel_ros.log.repair import repair
+from rosbag2_port import read_metadata
+
+pytest.importorskip('rclpy')
+pytestmark = pytest.mark.ros
+BIN = os.path.dirname(sys.executable)
+
+
+class Process:
+    """A console script in its own process, its output read line by line."""
+
+    def __init__(self, domain, exe, *ros_args):
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED='1')
+        self.proc = subprocess.Popen([os.path.join(BIN, exe), '--ros-args', *ros_args],
+                                     env=env, stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, text=True,
+                                     stdin=subprocess.DEVNULL)
+        self.lines = []
+
+    def wait_for(self, text, timeout=60.0):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if select.select([self.proc.stdout], [], [], 0.1)[0]:
+                line = self.proc.stdout.readline()
+                if not line:
+                    break
+                self.lines.append(line)
+                if text in line:
+                    return
+        self.proc.kill()
+        raise AssertionError(f'{text!r} not printed:\n{"".join(self.lines)}')
+
+    def stop(self, sig=signal.SIGINT, timeout=60.0):
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+        out, _ = self.proc.communicate(timeout=timeout)
+        self.lines.append(out)
+        return self.proc.returncode
+
+
+def _state_topics(truth):
+    return [t for t in truth.topics if t.startswith('/refuel/') or t == '/clock'
+            if truth.counts[t] and t not in ('/refuel/control_torque', '/refuel/flow_rate_cmd')]
+
+
+def _stamps(bag, topic):
+    from refuel_ros.log import types
+    out = []
+    for _, _, data in bag.raw_messages([topic]):
+        msg = types.deserialize(data, bag.topics[topic])
+        stamp = msg.clock if topic == '/clock' else msg.header.stamp
+        out.append(stamp.sec * 1_000_000_000 + stamp.nanosec)
+    return np.array(out)
+
+
+def test_recorder_started_first_has_every_step_from_step_0(ros_domain, tmp_path):
+    truth, live = tmp_path / 'truth', tmp_path / 'live'
+    recorder = Process(ros_domain, 'recorder_node', '-p', f'output:={live}',
+                       '-p', 'status_period_s:=0.0')
+    try:
+        recorder.wait_for('recording to')
+        sim = Process(ros_domain, 'sim_node', '-p', 'duration_s:=4', '-p', f'record:={truth}',
+                      '-p', 'status_period_s:=0.0', '-p', 'name_check_s:=0')
+        out, _ = sim.proc.communicate(timeout=120)  # ends at duration_s, once acked
+        assert sim.proc.returncode == 0, out
+    finally:
+        assert recorder.stop() == 0, ''.join(recorder.lines)
+    truth_bag, live_bag = BagReader(truth), BagReader(live)
+    topics = _state_topics(truth_bag)
+    assert len(topics) >= 12 and truth_bag.counts['/refuel/attitude'] == 401
+    for topic in topics:
+        expected = [d for _, _, d in truth_bag.raw_messages([topic])]
+        recorded = [d for _, _, d in live_bag.raw_messages([topic])]
+        assert len(recorded) == len(expected), topic
+        assert recorded == expected, topic  # the very bytes sim_node published
+    assert _stamps(live_bag, '/refuel/attitude')[0] == 0  # step 0
+    for log in (truth, live):  # both read in rosbag2 (its read_metadata, ported)
+        assert read_metadata(next(log.glob('*.mcap')))['version'] == 9
+
+
+def test_recorder_started_later_has_no_gap_from_its_start(ros_domain, tmp_path):
+    truth, live = tmp_path / 'truth', tmp_path / 'live'
+    sim = Process(ros_domain, 'sim_node', '-p', f'record:={truth}', '-p', 'state_depth:=20',
+                  '-p', 'status_period_s:=0.5', '-p', 'name_check_s:=0')
+    try:
+        sim.wait_for('moved')  # stepping for a while: history (20 steps) < what ran
+        sim.wait_for('moved')
+        recorder = Process(ros_domain, 'recorder_node', '-p', f'output:={live}',
+                           '-p', 'status_period_s:=0.5')
+        try:
+            for _ in range(4):
+                recorder.wait_for('messages,')
+        finally:
+            assert recorder.stop() == 0, ''.join(recorder.lines)
+    finally:
+        assert sim.stop() == 0, ''.join(sim.lines)
+    truth_bag, live_bag = BagReader(truth), BagReader(live)
+    stamps = _stamps(live_bag, '/refuel/attitude')
+    assert stamps[0] > 0  # it came late: not from step 0 (history 20 steps)
+    assert set(np.diff(stamps)) == {10_000_000}  # every 10 ms step, no gap
+    for topic in _state_topics(truth_bag):
+        expected = [d for _, _, d in truth_bag.raw_messages([topic])]
+        recorded = [d for _, _, d in live_bag.raw_messages([topic])]
+        assert len(recorded) > (10 if topic == '/refuel/markers' else 100), topic
+        start = expected.index(recorded[0])
+        assert expected[start:start + len(recorded)] == recorded, topic  # contiguous
+
+
+def test_a_killed_recorder_loses_at_most_about_flush_period(ros_domain, tmp_path):
+    live = tmp_path / 'killed'
+    flush = 0.5
+    sim = Process(ros_domain, 'sim_node', '-p', 'status_period_s:=0.0', '-p', 'name_check_s:=0')
+    try:
+        recorder = Process(ros_domain, 'recorder_node', '-p', f'output:={live}',
+                           '-p', f'flush_period_s:={flush}', '-p', 'status_period_s:=0.5')
+        for _ in range(6):
+            recorder.wait_for('messages,')  # 3 s: several flushes
+        killed_at = time.time_ns()
+        recorder.stop(sig=signal.SIGKILL)
+    finally:
+        assert sim.stop() == 0, ''.join(sim.lines)
+    repair(live)
+    bag = BagReader(live)
+    last = max(t for _, t, _ in bag.raw_messages(['/refuel/attitude']))  # wall reception
+    gap = (killed_at - last) / 1e9
+    with open(next(live.glob('*.mcap.broken')), 'rb') as f:
+        size = len(f.read())
+    assert size > 0
+    # a 1 MiB chunk held 8 s at this rate before flush_period_s; now about the period
+    print(f'recorder killed: last {gap:.3f} s lost (flush_period_s {flush})')
+    assert 0.0 <= gap <= flush + 1.5, gap
