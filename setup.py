@@ -1,9 +1,18 @@
 """ament_python package: `colcon build` and `pip install .` both work (see README)."""
+import atexit
+import shutil
+import tempfile
 from glob import glob
 
 from setuptools import find_packages, setup
 
 package_name = 'refuel_ros'
+
+# pip builds in the source tree, which then kept a build/ and a refuel_ros.egg-info/: default
+# both to a scratch directory instead (colcon passes its own --build-base and --egg-base on
+# the command line, which win over these defaults).
+_scratch = tempfile.mkdtemp(prefix='refuel_ros-build-')
+atexit.register(shutil.rmtree, _scratch, ignore_errors=True)
 
 setup(
     name=package_name,
@@ -31,6 +40,7 @@ setup(
     description='Docked-spacecraft attitude dynamics during propellant transfer, for ROS 2.',
     license='Apache-2.0',
     tests_require=['pytest'],
+    options={'build': {'build_base': _scratch}, 'egg_info': {'egg_base': _scratch}},
     entry_points={
         'console_scripts': [
             'refuel = refuel_ros.cli:main',

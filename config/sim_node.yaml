@@ -17,3 +17,4 @@ sim_node:
     state_reliability: reliable     # QoS of state topics: reliable | best_effort
     state_depth: 1000               # history of state topics: steps a slow reliable reader may lag
     status_period_s: 5.0            # wall s between status lines; 0 = none
+    markers_hz: 10.0                # refuel/markers per wall s at most; 0 = none

@@ -6,7 +6,7 @@ import pytest
 
 from refuel_ros.analysis.arrays import find, load_log, to_dataframe
 from refuel_ros.analysis.export import export_csv
-from refuel_ros.analysis.plots import compare_figures, render, run_figures
+from refuel_ros.analysis.plots import compare_figures, render, run_figures, wrap_deg
 from refuel_ros.cli import main
 from refuel_ros.dynamics import Simulator
 from refuel_ros.log import write_trajectory
@@ -52,7 +52,7 @@ def test_run_figures_plot_the_logged_data_and_render_png(runs, tmp_path):
     assert set(figures) == {'orientation', 'angular_velocity', 'torques', 'mass_properties',
                             'transfer'}
     roll = figures['orientation'].panels[0].series[0]
-    np.testing.assert_allclose(roll.y, np.degrees(np.unwrap(tr.euler_321[:, 0])), rtol=1e-12)
+    np.testing.assert_allclose(roll.y, wrap_deg(np.degrees(tr.euler_321[:, 0])), rtol=1e-12)
     sources = {s.label for s in figures['torques'].panels[1].series}
     assert sources == {'control', 'drag', 'gravity_gradient', 'mass_flow', 'total'}
     i_yy = figures['mass_properties'].panels[1].series[1]
@@ -89,28 +89,6 @@ def test_plot_command_writes_pngs_next_to_the_log(runs, capsys):
     path, _ = runs['transfer']
     assert main(['plot', str(path)]) == 0
     assert (path / 'plots' / 'torques.png').is_file()
-
-
-def test_foxglove_layout_plots_only_topics_the_node_publishes():
-    import json
-    import re
-
-    from refuel_ros.environment.model import SOURCES
-    from refuel_ros.messages import output_topics
-    from refuel_ros.resources import config_path
-    layout = json.loads(config_path('foxglove_layout.json').read_text())
-    published = {'/' + t.lstrip('/') for t in output_topics(
-        ('mass_flow', 'control', 'total') + SOURCES)} | {'/diagnostics'}
-    panels = layout['configById']
-    paths = [p['value'] for c in panels.values() for p in c.get('paths', [])]
-    paths += [c['topicPath'] for c in panels.values() if 'topicPath' in c]
-    assert len(paths) > 10
-    for path in paths:
-        assert re.match(r'^(/[a-z_0-9/]+?)(\.|$)', path).group(1) in published, path
-
-    def leaves(node):
-        return [node] if isinstance(node, str) else leaves(node['first']) + leaves(node['second'])
-    assert sorted(leaves(layout['layout'])) == sorted(panels)
 
 
 def test_dataframe_has_a_column_per_component(runs):

@@ -1,7 +1,10 @@
 """A log as numpy arrays, one ``TopicArrays`` per topic (DESIGN.md §4 logs; any rosbag2 MCAP).
 
-Times are header stamps (sim time for refuel_ros topics) in seconds, or the log time for
-messages without a header. Field arrays by message type (units as on the topics):
+Times are header stamps (sim time for refuel_ros topics) in seconds. A message without a
+header (refuel/transfer) gets the log time, which in a recorder log is the wall clock at
+reception: there it is put on the stamps' time base, as the stamp of the stamped message
+received nearest in log time (the same step), so every topic of a log plots on one time base.
+Field arrays by message type (units as on the topics):
 
 QuaternionStamped  quaternion (N, 4) as (w, x, y, z)
 Vector3Stamped     vector (N, 3)
@@ -25,6 +28,7 @@ class TopicArrays:
     t: np.ndarray
     fields: dict
     labels: tuple = field(default=())
+    frame_id: str = ''  # of the first message's header ('' without one)
 
 
 def _xyz(v):
@@ -58,24 +62,50 @@ def load_log(path, topics=None):
     bag = BagReader(path)
     wanted = [t for t, ty in bag.topics.items() if ty in _EXTRACT and (not topics or t in topics)]
     rows = {t: ([], []) for t in wanted}
-    labels = {}
+    labels, frames = {}, {}
+    stamped_log, stamped_sim = [], []  # (log time, stamp) of stamped messages, s
     for topic, t_ns, msg in bag.messages(wanted):
         header = getattr(msg, 'header', None)
-        stamp = header.stamp.sec + 1e-9 * header.stamp.nanosec if header else t_ns * 1e-9
-        rows[topic][0].append(stamp)
+        if header is not None:
+            stamp = header.stamp.sec + 1e-9 * header.stamp.nanosec
+            stamped_log.append(t_ns * 1e-9)
+            stamped_sim.append(stamp)
+            frames.setdefault(topic, header.frame_id)
+        rows[topic][0].append(stamp if header is not None else None)
         rows[topic][1].append(_EXTRACT[bag.topics[topic]](msg))
+        rows[topic][1][-1]['_log'] = t_ns * 1e-9
         if topic not in labels and bag.topics[topic] == 'std_msgs/msg/Float64MultiArray':
             dims = msg.layout.dim
             labels[topic] = tuple(dims[0].label.split(',')) if dims else ()
+    to_sim = _log_to_stamp(np.array(stamped_log), np.array(stamped_sim))
     out = {}
     for topic, (times, values) in rows.items():
         if not times:
             continue
+        log_t = np.array([v.pop('_log') for v in values])
+        t = np.array(times, dtype=float) if times[0] is not None else to_sim(log_t)
         keys = values[0].keys()
-        out[topic] = TopicArrays(topic, bag.topics[topic], np.array(times),
+        out[topic] = TopicArrays(topic, bag.topics[topic], t,
                                  {k: np.array([v[k] for v in values], dtype=float) for k in keys},
-                                 labels.get(topic, ()))
+                                 labels.get(topic, ()), frames.get(topic, ''))
     return out
+
+
+def _log_to_stamp(log_t, stamp):
+    """Log time -> stamp time base: the identity in a sim-time log (log time = stamp), else
+    the stamp of the stamped message with the nearest log time."""
+    if len(log_t) == 0 or np.allclose(log_t, stamp, rtol=0.0, atol=1e-6):
+        return lambda t: t
+    order = np.argsort(log_t, kind='stable')
+    log_t, stamp = log_t[order], stamp[order]
+
+    def nearest(t):
+        i = np.clip(np.searchsorted(log_t, t), 1, len(log_t) - 1) if len(log_t) > 1 \
+            else np.zeros(len(t), dtype=int)
+        if len(log_t) > 1:
+            i = np.where(np.abs(log_t[i - 1] - t) <= np.abs(log_t[i] - t), i - 1, i)
+        return stamp[i]
+    return nearest
 
 
 def find(arrays, name):

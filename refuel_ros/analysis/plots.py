@@ -2,7 +2,11 @@
 properties, flow; and differences between two runs (e.g. with and without transfer).
 
 Figures are first built as data (``Figure`` of ``Panel`` of ``Series``), then drawn to PNG
-with matplotlib's Agg backend, so tests can check the arrays that get plotted.
+with matplotlib's Agg backend, so tests can check the arrays that get plotted. Before drawing,
+``tidy`` labels what a reader would otherwise misread: curves equal to round-off are drawn
+once, labelled "a = b"; a panel whose values are round-off next to the figure's signal
+(|y| <= ROUNDOFF x the largest panel) or a constant carrying round-off wiggles is marked so and
+drawn at a scale that shows it flat, not magnified to full height.
 """
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,10 +23,15 @@ class Series:
     y: np.ndarray
 
 
+ROUNDOFF = 1e-9  # relative size under which values are taken as floating-point round-off
+
+
 @dataclass
 class Panel:
     ylabel: str
     series: list = field(default_factory=list)
+    note: str = ''  # set by tidy(): 'round-off only ...' or 'constant ...'
+    ylim: tuple = None
 
 
 @dataclass
@@ -30,14 +39,25 @@ class Figure:
     name: str  # file stem
     title: str
     panels: list
+    scale: float = 0.0  # size of the signal round-off is judged against (0: the panels')
 
 
 def euler_deg(arrays):
-    """(t, roll/pitch/yaw in degrees, unwrapped) from refuel/euler_321, or None."""
+    """(t, roll/pitch/yaw in degrees wrapped to (-180, 180]) from refuel/euler_321, or None."""
     euler = find(arrays, 'refuel/euler_321')
     if euler is None:
         return None
-    return euler.t, np.degrees(np.unwrap(euler.fields['vector'], axis=0))
+    return euler.t, wrap_deg(np.degrees(euler.fields['vector']))
+
+
+def wrap_deg(deg):
+    """Angles in degrees wrapped to (-180, 180]."""
+    return 180.0 - np.mod(180.0 - deg, 360.0)
+
+
+def _euler_frame(arrays):
+    euler = find(arrays, 'refuel/euler_321')
+    return (euler.frame_id or 'lvlh') if euler is not None else 'lvlh'
 
 
 def run_figures(arrays):
@@ -46,7 +66,8 @@ def run_figures(arrays):
     angles = euler_deg(arrays)
     if angles is not None:
         t, deg = angles
-        figures.append(Figure('orientation', 'Orientation (3-2-1 Euler angles)', [
+        title = f'3-2-1 Euler angles of stack w.r.t. {_euler_frame(arrays)}'
+        figures.append(Figure('orientation', title, [
             Panel(f'{name} (deg)', [Series(name, t, deg[:, i])])
             for i, name in enumerate(('roll', 'pitch', 'yaw'))]))
     rate = find(arrays, 'refuel/angular_velocity')
@@ -79,8 +100,23 @@ def run_figures(arrays):
     return figures
 
 
+def overlap(a, b):
+    """(start, end) s of sim time both runs cover (by refuel/angular_velocity), or None."""
+    ra, rb = _rates(a), _rates(b)
+    if ra is None or rb is None:
+        return None
+    start, end = max(ra[0][0], rb[0][0]), min(ra[0][-1], rb[0][-1])
+    return (start, end) if end >= start else None
+
+
 def compare_figures(a, b, label_a='A', label_b='B'):
-    """Figures of run b minus run a on a's time base (b interpolated), plus both overlaid."""
+    """Figures of run b minus run a on a's time base (b interpolated), plus both overlaid,
+    over the sim time both runs cover only: holding one run's last value past its end would
+    be a difference no run had."""
+    window = overlap(a, b)
+    if window is None:
+        return []
+    start, end = window
     figures = []
     for name, title, get, unit in (
             ('orientation', 'Euler angles', euler_deg, 'deg'),
@@ -88,17 +124,65 @@ def compare_figures(a, b, label_a='A', label_b='B'):
         ta_ya, tb_yb = get(a), get(b)
         if ta_ya is None or tb_yb is None:
             continue
-        (ta, ya), (tb, yb) = ta_ya, tb_yb
-        yb_on_a = np.column_stack([np.interp(ta, tb, yb[:, i]) for i in range(yb.shape[1])])
+        (ta, ya), (tb, yb) = _within(*ta_ya, window), _within(*tb_yb, window)
+        if unit == 'deg':  # the difference of two angles, wrapped: 179° − (−179°) is −2°
+            diff = wrap_deg(np.column_stack([np.interp(ta, tb, np.unwrap(yb[:, i], period=360))
+                                             for i in range(3)]) - ya)
+        else:
+            diff = np.column_stack([np.interp(ta, tb, yb[:, i]) for i in range(3)]) - ya
         names = ('roll', 'pitch', 'yaw') if unit == 'deg' else ('ωx', 'ωy', 'ωz')
-        figures.append(Figure(f'compare_{name}', f'{title}: {label_b} − {label_a}', [
-            Panel(f'Δ{n} ({unit})',
-                  [Series(f'{label_b} − {label_a}', ta, yb_on_a[:, i] - ya[:, i])])
-            for i, n in enumerate(names)]))
-        figures.append(Figure(f'overlay_{name}', f'{title}: {label_a} and {label_b}', [
+        span = f'(both cover t = {start:g} to {end:g} s)'
+        figures.append(Figure(f'compare_{name}', f'{title}: {label_b} − {label_a} {span}', [
+            Panel(f'Δ{n} ({unit})', [Series(f'{label_b} − {label_a}', ta, diff[:, i])])
+            for i, n in enumerate(names)], scale=float(np.max(np.abs(ya), initial=0.0))))
+        figures.append(Figure(f'overlay_{name}', f'{title}: {label_a} and {label_b} {span}', [
             Panel(f'{n} ({unit})', [Series(label_a, ta, ya[:, i]), Series(label_b, tb, yb[:, i])])
             for i, n in enumerate(names)]))
     return figures
+
+
+def _within(t, y, window):
+    keep = (t >= window[0]) & (t <= window[1])
+    return t[keep], y[keep]
+
+
+def tidy(figure):
+    """Merge equal curves and mark round-off and constant panels (see the module doc)."""
+    peaks = [_peak(panel) for panel in figure.panels]
+    reference = figure.scale or max(peaks, default=0.0)
+    for panel, peak in zip(figure.panels, peaks):
+        panel.series = _merge_equal(panel.series)
+        if reference == 0.0 or peak <= ROUNDOFF * reference:
+            panel.note = f'round-off only: |y| ≤ {peak:.1e}' if peak else 'zero'
+            panel.ylim = (-max(reference, 1e-300), max(reference, 1e-300))
+            continue
+        values = np.concatenate([s.y for s in panel.series])
+        mid = 0.5 * (values.max() + values.min())
+        if values.max() - values.min() <= ROUNDOFF * abs(mid):
+            panel.note = f'constant {mid:.9g} (to round-off)'
+            panel.ylim = (mid - 1e-3 * abs(mid), mid + 1e-3 * abs(mid))
+    return figure
+
+
+def _peak(panel):
+    finite = [np.max(np.abs(s.y[np.isfinite(s.y)])) for s in panel.series
+              if np.any(np.isfinite(s.y))]
+    return max(finite, default=0.0)
+
+
+def _merge_equal(series):
+    """Series equal to round-off (same times) drawn once, labelled 'a = b'."""
+    merged = []
+    for s in series:
+        for i, m in enumerate(merged):
+            scale = max(np.max(np.abs(m.y), initial=0.0), np.max(np.abs(s.y), initial=0.0))
+            if m.t.shape == s.t.shape and np.array_equal(m.t, s.t) and \
+                    np.max(np.abs(m.y - s.y), initial=0.0) <= ROUNDOFF * scale:
+                merged[i] = Series(f'{m.label} = {s.label}', m.t, m.y)
+                break
+        else:
+            merged.append(s)
+    return merged
 
 
 def _rates(arrays):
@@ -115,15 +199,23 @@ def render(figures, out_dir):
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     for fig_data in figures:
+        tidy(fig_data)
         fig, axes = plt.subplots(len(fig_data.panels), 1, sharex=True, squeeze=False,
-                                 figsize=(8, 2.2 * len(fig_data.panels) + 0.8))
+                                 figsize=(9.5, 2.2 * len(fig_data.panels) + 0.8))
         for ax, panel in zip(axes[:, 0], fig_data.panels):
             for s in panel.series:
                 ax.plot(s.t, s.y, label=s.label, linewidth=1.0)
             ax.set_ylabel(panel.ylabel)
             ax.grid(True, alpha=0.3)
-            if len(panel.series) > 1:
-                ax.legend(fontsize='small', loc='best')
+            if panel.ylim is not None:
+                ax.set_ylim(*panel.ylim)
+                ax.ticklabel_format(axis='y', useOffset=False)
+            if panel.note:
+                ax.text(0.01, 0.92, panel.note, transform=ax.transAxes, fontsize='small',
+                        va='top', bbox={'facecolor': 'white', 'alpha': 0.8, 'pad': 2})
+            if len(panel.series) > 1 or '=' in panel.series[0].label:
+                # outside the axes, right: a legend never covers a curve
+                ax.legend(fontsize='small', loc='upper left', bbox_to_anchor=(1.01, 1.0))
         axes[-1, 0].set_xlabel('sim time (s)')
         fig.suptitle(fig_data.title)
         fig.tight_layout()

@@ -5,13 +5,18 @@ the node takes about a second, and a Ctrl-C in that second used to be lost (the 
 on to its duration). A signal now seen at any time after this line stops the node cleanly.
 """
 import importlib
+import sys
 
 from .stopping import Signals
+from .usage import print_usage, wants_help
 
 
 def _run(module):
     signals = Signals().install()
-    return importlib.import_module(f'refuel_ros.ros.{module}').main(signals=signals)
+    node = importlib.import_module(f'refuel_ros.ros.{module}')
+    if wants_help(sys.argv):
+        return print_usage(node, module)
+    return node.main(signals=signals)
 
 
 def sim_node():

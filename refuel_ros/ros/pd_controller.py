@@ -35,21 +35,37 @@ def pd_torque(q, q_target, omega, kp, kd):
     return tuple(-kp * 2.0 * sign * e - kd * wi for e, wi in zip((ex, ey, ez), omega))
 
 
+PARAMETERS = {
+    'kp': (2.0, ParameterDescriptor(description='N·m per rad')),
+    'kd': (200.0, ParameterDescriptor(description='N·m per rad/s')),
+    'hold_initial': (True, ParameterDescriptor(
+        description='hold the first attitude received (else target_xyzw)')),
+    'target_xyzw': ([0.0, 0.0, 0.0, 1.0], ParameterDescriptor(
+        description='target attitude of stack w.r.t. eci, x y z w')),
+}
+TOPICS = (
+    ('refuel/attitude', 'geometry_msgs/QuaternionStamped', 'in', 'q of stack w.r.t. eci'),
+    ('refuel/angular_velocity', 'geometry_msgs/Vector3Stamped', 'in',
+     'each sample is answered, same stamp'),
+    ('refuel/control_torque', 'geometry_msgs/Vector3Stamped', 'out',
+     'N m about the COM, frame_id stack'))
+
+
 class PdController(Node):
     """Rate damping plus attitude hold toward a fixed inertial attitude (by default the first
     one it sees)."""
 
     def __init__(self, **kwargs):
         super().__init__('pd_controller', **kwargs)
-        declare(self, 'kp', 2.0, ParameterDescriptor(description='N·m per rad'))
-        declare(self, 'kd', 200.0, ParameterDescriptor(description='N·m per rad/s'))
-        declare(self, 'hold_initial', True, ParameterDescriptor(
-            description='hold the first attitude received (else target_xyzw)'))
-        declare(self, 'target_xyzw', [0.0, 0.0, 0.0, 1.0], ParameterDescriptor(
-            description='target attitude of stack w.r.t. eci, x y z w'))
+        for name, (default, descriptor) in PARAMETERS.items():
+            declare(self, name, default, descriptor)
         self.target = None
+        kp, kd = self.get_parameter('kp').value, self.get_parameter('kd').value
+        self.get_logger().info(f'PD attitude control: kp {kp:g} N·m/rad, kd {kd:g} N·m·s/rad; '
+                               'answering refuel/angular_velocity on refuel/control_torque')
         if not self.get_parameter('hold_initial').value:
             self.target = _unit_wxyz(self.get_parameter('target_xyzw').value)
+            self._say_target('holding target_xyzw')
         self.attitude = None
         self.ignored = 0  # state messages with non-finite or zero values, not acted on
         guard = CallbackGuard(self)
@@ -67,6 +83,12 @@ class PdController(Node):
         self.attitude = unit
         if self.target is None:
             self.target = self.attitude
+            self._say_target('holding the first attitude received')
+
+    def _say_target(self, why):
+        w, x, y, z = self.target
+        self.get_logger().info(f'{why}: q(stack w.r.t. eci) x y z w = {x:.6f} {y:.6f} '
+                               f'{z:.6f} {w:.6f}')
 
     def _ignore(self, what, values):
         self.ignored += 1

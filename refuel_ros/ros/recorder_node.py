@@ -34,20 +34,29 @@ def _descriptor(text, read_only=True):
     return ParameterDescriptor(description=text, read_only=read_only)
 
 
+PARAMETERS = {
+    'output': ('', _descriptor('log directory to create (required)')),
+    'topics': ([''], _descriptor('topics to record; empty: every refuel/* topic, /clock and '
+                                 '/diagnostics')),
+    'all_topics': (False, _descriptor('record every topic')),
+    'discovery_period_s': (0.25, _descriptor('wall seconds between graph scans for new '
+                                             'topics')),
+    'flush_period_s': (1.0, _descriptor('wall seconds between chunk closes: the most a '
+                                        'SIGKILL can lose (0: by size only)')),
+    'status_period_s': (5.0, _descriptor('wall seconds between status lines (0: none)')),
+}
+TOPICS = (
+    ('refuel/*, /clock, /diagnostics', '(as published)', 'in', 'recorded raw, as offered'),
+    ('/diagnostics', 'diagnostic_msgs/DiagnosticArray', 'out', 'messages recorded and lost'))
+
+
 class RecorderNode(Node):
     """Writes every message of the selected topics to one log directory."""
 
     def __init__(self, **kwargs):
         super().__init__('recorder_node', **kwargs)
-        declare(self, 'output', '', _descriptor('log directory to create'))
-        declare(self, 'topics', [''], _descriptor(
-            'topics to record; empty: every refuel/* topic, /clock and /diagnostics'))
-        declare(self, 'all_topics', False, _descriptor('record every topic'))
-        declare(self, 'discovery_period_s', 0.25, _descriptor(
-            'wall seconds between graph scans for new topics'))
-        declare(self, 'flush_period_s', 1.0, _descriptor(
-            'wall seconds between chunk closes: the most a SIGKILL can lose (0: by size only)'))
-        declare(self, 'status_period_s', 5.0, _descriptor('status line period'))
+        for name, (default, descriptor) in PARAMETERS.items():
+            declare(self, name, default, descriptor)
         output = self.get_parameter('output').value
         if not output:
             raise RefuelError('recorder_node needs -p output:=<log directory>')

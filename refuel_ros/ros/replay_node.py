@@ -28,6 +28,18 @@ def _descriptor(text):
     return ParameterDescriptor(description=text, read_only=True)
 
 
+PARAMETERS = {
+    'log': ('', _descriptor('log directory or .mcap file (required)')),
+    'rate': (1.0, _descriptor('replay speed factor, in [0.001, 1e6]')),
+    'loop': (False, _descriptor('start again at the end')),
+    'topics': ([''], _descriptor('topics to replay; empty: all')),
+    'remap': ([''], _descriptor('renames, each "/from:=/to"')),
+}
+TOPICS = (
+    ('(the log\'s topics)', '(as recorded)', 'out', 'recorded bytes and QoS, log timing'),
+    ('/clock', 'rosgraph_msgs/Clock', 'out', 'from the log, or built from its log times'))
+
+
 def _qos(bag, topic):
     """QoS of the first recorded offer of topic (reliable/volatile if none recorded)."""
     profiles = bag.offered_qos.get(topic) or [{}]
@@ -45,11 +57,8 @@ class ReplayNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('replay_node', **kwargs)
-        declare(self, 'log', '', _descriptor('log directory or .mcap file'))
-        declare(self, 'rate', 1.0, _descriptor('replay speed factor (> 0)'))
-        declare(self, 'loop', False, _descriptor('start again at the end'))
-        declare(self, 'topics', [''], _descriptor('topics to replay; empty: all'))
-        declare(self, 'remap', [''], _descriptor('renames, each "/from:=/to"'))
+        for name, (default, descriptor) in PARAMETERS.items():
+            declare(self, name, default, descriptor)
         path = self.get_parameter('log').value
         if not path:
             raise RefuelError('replay_node needs -p log:=<log directory>')

@@ -34,7 +34,7 @@ from ..commands import Commands, REJECTIONS
 from ..dynamics import Simulator
 from ..errors import LogWriteError, RefuelError, fold
 from ..messages import (
-    CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, MessageBuilder, output_topics, stamp_ns)
+    CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, TYPES, MessageBuilder, output_topics, stamp_ns)
 from ..markers import MARKERS, MarkerBuilder
 from ..scenario import DEFAULT_SCENARIO, load_scenario
 from .lifetime import CallbackGuard, declare, run_node, say
@@ -99,6 +99,30 @@ PARAMETERS = {
     'markers_hz': (10.0, _float_range(0.0, 100.0, 'refuel/markers (the stack drawn for RViz '
                                       'and Foxglove) per wall second, at most; 0: none')),
 }
+
+TOPICS = (  # (name, type, out/in, content) for --help; relative names move with __ns
+    ('refuel/attitude', 'geometry_msgs/QuaternionStamped', 'out', 'q of stack w.r.t. eci'),
+    ('refuel/angular_velocity', 'geometry_msgs/Vector3Stamped', 'out', 'rad/s, stack axes'),
+    ('refuel/euler_321', 'geometry_msgs/Vector3Stamped', 'out',
+     'roll, pitch, yaw w.r.t. frame_id (lvlh or eci)'),
+    ('refuel/mass_properties', 'geometry_msgs/InertiaStamped', 'out',
+     'mass, COM (stack), inertia about the COM'),
+    ('refuel/transfer', 'std_msgs/Float64MultiArray', 'out',
+     'donor, receiver fuel (kg), flow (kg/s), moved (kg)'),
+    ('refuel/torque/<source>', 'geometry_msgs/WrenchStamped', 'out',
+     'about the COM, stack axes (mass_flow, control, environment, total)'),
+    ('refuel/odometry', 'nav_msgs/Odometry', 'out', 'COM position in eci, attitude, twist'),
+    ('refuel/markers', 'visualization_msgs/MarkerArray', 'out',
+     'the stack drawn in eci axes about the COM, <= markers_hz'),
+    ('/clock', 'rosgraph_msgs/Clock', 'out', 'sim time, every step (publish_clock)'),
+    ('/diagnostics', 'diagnostic_msgs/DiagnosticArray', 'out', '1 Hz status'),
+    ('refuel/control_torque', 'geometry_msgs/Vector3Stamped', 'in',
+     'N m about the COM, frame_id stack or stack_com'),
+    ('refuel/flow_rate_cmd', 'std_msgs/Float64', 'in', 'kg/s from donor to receiver'))
+SERVICES = (
+    ('refuel/reset', 'std_srvs/Trigger', 'back to the scenario\'s initial state'),
+    ('refuel/pause', 'std_srvs/SetBool', 'data: true pauses, false runs'),
+    ('refuel/step', 'std_srvs/Trigger', 'one step while paused'))
 
 
 class SimNode(Node):
@@ -179,9 +203,13 @@ class SimNode(Node):
         # volatile clock subscriber (rclpy's) matches and is unaffected.
         state_qos = QoSProfile(depth=p['state_depth'], reliability=reliability,
                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.state_qos = state_qos
         self.pubs = {}
         for topic, msgtype in output_topics(self.torque_sources).items():
-            self.pubs[topic] = self.create_publisher(self.types[msgtype], topic, state_qos)
+            if topic != CLOCK:
+                self.pubs[topic] = self.create_publisher(self.types[msgtype], topic, state_qos)
+        self.clock_topic = self.resolve_topic_name(CLOCK)  # after remaps (/clock:=...)
+        self._clock_publisher(p['publish_clock'])
         self.markers_pub = self.create_publisher(self.types['visualization_msgs/msg/MarkerArray'],
                                                  MARKERS, state_qos)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -204,10 +232,19 @@ class SimNode(Node):
             self.create_timer(p['status_period_s'], self.guard(self._log_status),
                               clock=self.steady)
 
+    def _clock_publisher(self, on):
+        """/clock exists only while publish_clock is true: a silent publisher would still
+        count as a second clock in another stack's graph."""
+        if on and CLOCK not in self.pubs:
+            self.pubs[CLOCK] = self.create_publisher(self.types[TYPES[CLOCK]], CLOCK,
+                                                     self.state_qos)
+        elif not on and CLOCK in self.pubs:
+            self.destroy_publisher(self.pubs.pop(CLOCK))
+
     def _register_recording(self):
         for topic, msgtype in output_topics(self.torque_sources).items():
-            self.recording.add_topic(self.pubs[topic].topic_name, msgtype,
-                                     self.pubs[topic].qos_profile)
+            name = self.clock_topic if topic == CLOCK else self.pubs[topic].topic_name
+            self.recording.add_topic(name, msgtype, self.state_qos)
         self.recording.add_topic(self.markers_pub.topic_name,
                                  'visualization_msgs/msg/MarkerArray',
                                  self.markers_pub.qos_profile)
@@ -235,6 +272,7 @@ class SimNode(Node):
                 self.lockstep_timeout = param.value
             elif param.name == 'publish_clock':
                 self.publish_clock = param.value
+                self._clock_publisher(param.value)
             elif param.name == 'control_timeout_s':
                 self.commands.control_timeout = param.value
             elif param.name == 'max_control_torque':
@@ -417,7 +455,8 @@ class SimNode(Node):
         out += self.builder.messages(sample)
         if self.recording is not None:
             ns = stamp_ns(sample.t)
-            out = [(topic, self._record(self.pubs[topic].topic_name, ns, msg) or msg)
+            out = [(topic, self._record(self.clock_topic if topic == CLOCK
+                                        else self.pubs[topic].topic_name, ns, msg) or msg)
                    for topic, msg in out]
         for topic, msg in out:
             self.pubs[topic].publish(msg)
@@ -453,6 +492,8 @@ class SimNode(Node):
             'rejected inputs': sum(self.commands.rejected.values()),
             'callback errors': self.guard.count})
         unheard = self._unheard_publishers()
+        clock_topic = self.clock_topic
+        clocks = len(self.get_publishers_info_by_topic(clock_topic))
         warn = [w for w, on in (
             ('controller stale', self.commands.controller == 'stale'),
             ('lockstep timeouts', 'lockstep timeouts' in recent),
@@ -461,6 +502,8 @@ class SimNode(Node):
             ('late steps', 'late steps' in recent),
             (f'{unheard} input publisher(s) with incompatible QoS', unheard),
             ('callback errors', 'callback errors' in recent),
+            (f'{clocks} publishers on {clock_topic}: time bases interleave (publish_clock:=false '
+             'on all stacks but one, or remap /clock)', self.publish_clock and clocks > 1),
             ('recording stopped', self.recording_error is not None)) if on]
         twins = self.name_check.twins()
         error = [f'{twins} nodes named {self.get_fully_qualified_name()} on this domain']\
@@ -485,6 +528,7 @@ class SimNode(Node):
             'lockstep_timeouts': self.lockstep_timeouts, 'controller': self.commands.controller,
             'flow_command_kg_s': self.sim.flow_command, 'flow_rate_kg_s': self.sim.flow_rate,
             'flow_stop_reason': stop or '', 'transferred_kg': f'{self.sim.transferred:.6f}',
+            'clock_topic': clock_topic, 'clock_publishers': clocks,
         }
         values.update({f'fuel_{n}_kg': f'{f:.6f}' for n, f in zip(self.sim.tank_names, fuel)})
         for reason in REJECTIONS:

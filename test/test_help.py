@@ -1,0 +1,44 @@
+"""--help on every executable: usage, every parameter and the topics, exit 0, no ROS start."""
+import importlib
+import os
+import subprocess
+import sys
+
+import pytest
+
+NODES = ('sim_node', 'recorder_node', 'replay_node', 'pd_controller')
+BIN = os.path.dirname(sys.executable)
+
+
+@pytest.mark.parametrize('name', NODES)
+@pytest.mark.parametrize('flag', ['--help', '-h'])
+def test_help_prints_usage_parameters_and_topics(name, flag):
+    pytest.importorskip('rclpy')
+    exe = os.path.join(BIN, name)
+    if not os.path.exists(exe):
+        pytest.skip(f'{name} console script not installed')
+    out = subprocess.run([exe, flag], capture_output=True, text=True, timeout=60,
+                         stdin=subprocess.DEVNULL)
+    assert out.returncode == 0, out.stderr
+    assert out.stderr == ''  # nothing from rcl: no context was started
+    module = importlib.import_module(f'refuel_ros.ros.{name}')
+    assert f'usage: ros2 run refuel_ros {name}' in out.stdout
+    for parameter in module.PARAMETERS:
+        assert f'\n  {parameter} ' in out.stdout, parameter
+    for topic, _, _, _ in module.TOPICS:
+        assert topic in out.stdout
+
+
+def test_refuel_help_lists_its_commands():
+    out = subprocess.run([os.path.join(BIN, 'refuel'), '--help'], capture_output=True,
+                         text=True, timeout=60)
+    assert out.returncode == 0
+    for command in ('simulate', 'record', 'replay', 'resim', 'plot', 'compare', 'sweep'):
+        assert command in out.stdout
+
+
+def test_help_after_ros_args_is_left_to_rcl():
+    from refuel_ros.ros.usage import wants_help
+    assert wants_help(['sim_node', '--help'])
+    assert not wants_help(['sim_node', '--ros-args', '--help'])
+    assert not wants_help(['sim_node', '--ros-args', '-p', 'record:=--help'])
