@@ -42,3 +42,19 @@ def test_help_after_ros_args_is_left_to_rcl():
     assert wants_help(['sim_node', '--help'])
     assert not wants_help(['sim_node', '--ros-args', '--help'])
     assert not wants_help(['sim_node', '--ros-args', '-p', 'record:=--help'])
+
+
+@pytest.mark.ros
+def test_pd_controller_says_its_gains_and_what_it_holds_at_start(ros_domain):
+    import signal
+
+    from test_recorder_complete import Process
+    pytest.importorskip('rclpy')
+    controller = Process(ros_domain, 'pd_controller', '-p', 'kp:=3', '-p', 'kd:=150',
+                         '-p', 'hold_initial:=false', '-p', 'target_xyzw:=[0.0, 0.0, 1.0, 0.0]')
+    try:
+        controller.wait_for('PD attitude control: kp 3 N·m/rad, kd 150 N·m·s/rad')
+        controller.wait_for('holding target_xyzw: q(stack w.r.t. eci) x y z w = 0.000000 '
+                            '0.000000 1.000000 0.000000')
+    finally:
+        assert controller.stop(signal.SIGINT) == 0

@@ -110,3 +110,18 @@ def test_truncated_log_gives_a_clear_error(tmp_path):
     bad.write_bytes(b'\x89MCAP0\r\n' + b'\0' * 40)
     with pytest.raises(RefuelError, match='not a complete MCAP file'):
         BagReader(bad)
+
+
+def test_an_offline_log_closes_with_a_diagnostics_summary(tmp_path):
+    from refuel_ros.cli import main
+    path = tmp_path / 'full'
+    assert main(['simulate', 'oe_astro_nextsat', '--duration', '2000', '--out', str(path)]) == 0
+    (_, t_ns, msg), = BagReader(path).messages(['/diagnostics'])
+    status = msg.status[0]
+    values = {kv.key: kv.value for kv in status.values}
+    assert status.name == 'refuel_ros: refuel simulate' and status.hardware_id == \
+        'oe_astro_nextsat'
+    assert status.level == 1 and 'flow stopped' in status.message  # 14.5 kg moved: stop
+    assert values['flow_stop_reason'] == 'amount transferred'
+    assert float(values['transferred_kg']) == pytest.approx(14.5)
+    assert t_ns == 2000 * 1_000_000_000  # at the last sample

@@ -88,6 +88,8 @@ def test_recorder_started_first_has_every_step_from_step_0(ros_domain, tmp_path)
         assert len(recorded) == len(expected), topic
         assert recorded == expected, topic  # the very bytes sim_node published
     assert _stamps(live_bag, '/refuel/attitude')[0] == 0  # step 0
+    assert truth_bag.counts['/diagnostics'] >= 4  # the node's record has every output
+    assert truth_bag.counts['/refuel/markers'] >= 4
     for log in (truth, live):  # both read in rosbag2 (its read_metadata, ported)
         assert read_metadata(next(log.glob('*.mcap')))['version'] == 9
 

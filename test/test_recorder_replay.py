@@ -171,3 +171,46 @@ def test_replay_topic_filter_and_remap(ros_context, tmp_path):
     executor.shutdown()
     probe.destroy_node()
     replay.destroy_node()
+
+
+def test_recorder_keeps_the_offered_qos_and_source_timestamps(ros_context, tmp_path):
+    """Deadline, lifespan, reliability, durability as discovery reports them (history and
+    depth are not in DDS discovery data: they read unknown / 0, as in rosbag2's logs);
+    publish time is the publisher's source timestamp, log time the reception."""
+    from geometry_msgs.msg import Vector3Stamped
+    from rclpy.duration import Duration
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from mcap.reader import make_reader
+    out = tmp_path / 'qos'
+    probe = rclpy.node.Node('probe', context=ros_context)
+    offered = QoSProfile(depth=7, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                         deadline=Duration(seconds=2, nanoseconds=500_000_000),
+                         lifespan=Duration(seconds=7))
+    pub = probe.create_publisher(Vector3Stamped, '/refuel/probe', offered)
+    recorder = RecorderNode(context=ros_context, parameter_overrides=[
+        Parameter('output', value=str(out)), Parameter('discovery_period_s', value=0.05)])
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(recorder)
+    executor.add_node(probe)
+    _spin_until(executor, lambda: '/refuel/probe' in recorder.subscribed
+                and pub.get_subscription_count() > 0)
+    before = time.time_ns()
+    for _ in range(5):
+        pub.publish(Vector3Stamped())
+    _spin_until(executor, lambda: recorder.count >= 5)
+    recorder.close()
+    executor.shutdown()
+    recorder.destroy_node()
+    probe.destroy_node()
+    qos = BagReader(out).offered_qos['/refuel/probe']
+    assert len(qos) == 1
+    assert qos[0]['reliability'] == 'reliable' and qos[0]['durability'] == 'transient_local'
+    assert qos[0]['deadline'] == {'sec': 2, 'nsec': 500_000_000}
+    assert qos[0]['lifespan'] == {'sec': 7, 'nsec': 0}
+    assert (qos[0]['history'], qos[0]['depth']) == ('unknown', 0)
+    with open(next(out.glob('*.mcap')), 'rb') as f:
+        messages = [m for _, _, m in make_reader(f).iter_messages()]
+    assert len(messages) == 5
+    for m in messages:
+        assert before <= m.publish_time <= m.log_time  # sent, then received
