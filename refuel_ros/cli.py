@@ -72,7 +72,7 @@ def run_simulation(sim, duration, rate_hz, step, rtol, progress):
     from .dynamics import Trajectory
     check_run(duration, rate_hz, step, rtol)
     period = 1.0 / rate_hz
-    samples = int(round(duration * rate_hz))
+    samples = int(math.floor(duration * rate_hz + 1e-9))  # whole periods, then the rest
     chunks = min(100, max(1, samples))
     per_chunk = math.ceil(samples / chunks)
     parts = []
@@ -86,6 +86,10 @@ def run_simulation(sim, duration, rate_hz, step, rtol, progress):
         parts.append(part if not parts else part.rows(1))
         done += n
         progress(done, samples)
+    rest = duration - samples * period
+    if rest > 1e-9 * max(1.0, duration):  # the run ends at duration, also between samples
+        part = sim.run_fixed(rest, step, rest) if step else sim.advance(rest, rest, rtol=rtol)
+        parts.append(part if not parts else part.rows(1))
     return Trajectory.concatenate(parts) if parts else Trajectory.from_samples([sim.sample()])
 
 
@@ -269,6 +273,13 @@ def cmd_export(args):
     return 0
 
 
+def _yaml_string(text):
+    """A -p value rcl reads as this very string (it parses values as YAML: 2024 would be an
+    integer, yes a boolean); a JSON string is a YAML double-quoted string."""
+    import json
+    return json.dumps(str(text))
+
+
 def _log_dir(log):
     from pathlib import Path
     path = Path(log)
@@ -277,7 +288,7 @@ def _log_dir(log):
 
 def cmd_record(args):
     from .ros.recorder_node import main as recorder_main
-    ros_args = ['-p', f'output:={args.out}']
+    ros_args = ['-p', f'output:={_yaml_string(args.out)}']
     if args.topics:
         ros_args += ['-p', f'topics:=[{",".join(args.topics)}]']
     if args.all:
@@ -287,7 +298,7 @@ def cmd_record(args):
 
 def cmd_replay(args):
     from .ros.replay_node import main as replay_main
-    ros_args = ['-p', f'log:={args.log}', '-p', f'rate:={float(args.rate)}']
+    ros_args = ['-p', f'log:={_yaml_string(args.log)}', '-p', f'rate:={float(args.rate)}']
     if args.loop:
         ros_args += ['-p', 'loop:=true']
     return replay_main(['refuel', '--ros-args', *ros_args, *args.ros_args])

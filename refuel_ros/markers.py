@@ -51,7 +51,8 @@ class MarkerBuilder:
         e = self.extent
         self.array = types[MARKERS_TYPE](markers=(
             [self._body(i, b) for i, b in enumerate(scenario.bodies)]
-            + [self._marker('tanks', i, SPHERE) for i in range(len(scenario.tanks))]
+            + [self._marker('tanks', i, SPHERE, rgba=(0.5, 0.5, 0.1, 0.9))
+               for i in range(len(scenario.tanks))]
             + [self._marker('com', 0, SPHERE, scale=(0.05 * e,) * 3, rgba=(1.0, 0.9, 0.1, 1.0)),
                self._marker('transfer_line', 0, LINE_STRIP, scale=(0.02 * e, 0.0, 0.0),
                             points=2)]

@@ -2,6 +2,8 @@
 import subprocess
 import sys
 
+import pytest
+
 from refuel_ros.cli import main
 from refuel_ros.log import BagReader
 
@@ -54,3 +56,12 @@ def test_sweep_runs_each_value_and_shows_rate_independence(tmp_path, capsys):
 def test_sweep_rejects_unknown_keys(capsys):
     assert main(['sweep', 'oe_astro_nextsat', '--set', 'transfer.speed=1,2']) == 2
     assert 'transfer.speed' in capsys.readouterr().err
+
+
+@pytest.mark.parametrize('duration, rate', [(2.5, 1.0), (0.5, 1.0), (10.0, 3.0)])
+def test_simulate_ends_at_the_duration_asked_for(duration, rate, tmp_path):
+    out = tmp_path / 'x'
+    assert main(['simulate', 'oe_astro_nextsat', '--duration', str(duration), '--rate',
+                 str(rate), '--out', str(out)]) == 0
+    t = [ns for _, ns, _ in BagReader(out).raw_messages(['/refuel/attitude'])]
+    assert t[-1] == round(duration * 1e9) and t[0] == 0

@@ -37,11 +37,26 @@ def test_refuel_help_lists_its_commands():
         assert command in out.stdout
 
 
-def test_help_after_ros_args_is_left_to_rcl():
+def test_help_anywhere_but_as_a_value():
     from refuel_ros.ros.usage import wants_help
     assert wants_help(['sim_node', '--help'])
-    assert not wants_help(['sim_node', '--ros-args', '--help'])
-    assert not wants_help(['sim_node', '--ros-args', '-p', 'record:=--help'])
+    assert wants_help(['sim_node', '--ros-args', '--help'])  # rcl would refuse it anyway
+    assert wants_help(['sim_node', '--ros-args', '-p', 'rate_hz:=50', '--', '--help'])
+    assert not wants_help(['sim_node', '--ros-args', '-p', '--help'])
+    assert not wants_help(['sim_node', '--ros-args', '-r', '--help'])
+
+
+@pytest.mark.parametrize('argv, status, text', [
+    (['--version'], 0, 'sim_node (refuel_ros) '),
+    (['--helpx'], 2, "unknown argument '--helpx'"),
+    (['rate_hz:=50'], 2, 'parameters go after --ros-args'),
+])
+def test_own_arguments_other_than_help(argv, status, text):
+    pytest.importorskip('rclpy')
+    out = subprocess.run([os.path.join(BIN, 'sim_node'), *argv], capture_output=True,
+                         text=True, timeout=60, stdin=subprocess.DEVNULL)
+    assert out.returncode == status and text in out.stdout + out.stderr
+    assert 'Traceback' not in out.stderr
 
 
 @pytest.mark.ros

@@ -123,8 +123,10 @@ def test_sim_node_publishes_markers_at_most_markers_hz(harness):
     got = []
     h.probe.create_subscription(MarkerArray, 'refuel/markers', got.append, 100)
     h.spin_until(lambda: len(h.node.markers_sent) >= 4)
-    sent = np.array(h.node.markers_sent)
-    assert np.all(np.diff(sent) >= 1.0 / 5.0)  # the node's own send times
+    sent = np.array(h.node.markers_sent)  # the node's own send times
+    # slots every 1/5 s from the first: on average 5 per second at most (one that goes out
+    # late does not push the next ones back, so the rate holds at markers_hz)
+    assert (len(sent) - 1) / (sent[-1] - sent[0]) <= 5.0 * 1.01
     assert h.node.steps > 10 * len(sent)  # flat out: most steps carry none
     h.spin_until(lambda: len(got) >= 1)
     assert all(m.header.frame_id == 'eci' for m in got[0].markers)

@@ -81,7 +81,8 @@ def test_compare_covers_the_overlap_only_and_says_so(tmp_path, capsys):
 
 
 def test_a_recorder_log_plots_on_one_time_base(tmp_path):
-    """Wall-clock log times (as recorder_node writes them): the header-less transfer topic
+    """Wall-clock log and publish times (as recorder_node writes them; the first 20 steps
+    arrive in one burst, as a transient-local history does): the header-less transfer topic
     is put on the stamps' sim time, not on 1.8e9 s of wall clock."""
     classes = types.message_classes()
     wall0 = 1_797_000_000_000_000_000
@@ -90,18 +91,20 @@ def test_a_recorder_log_plots_on_one_time_base(tmp_path):
         bag.add_topic('/refuel/transfer', 'std_msgs/msg/Float64MultiArray')
         for k in range(50):
             stamp = k * 10_000_000
-            received = wall0 + 3 * stamp + (k % 7) * 100_000  # slower than real time, jitter
+            sent = wall0 + 3 * stamp + (k % 7) * 100_000  # slower than real time, jitter
+            received = max(sent, wall0 + 600_000_000) + 50_000  # 0-19 held, then a burst
             msg = classes['geometry_msgs/msg/Vector3Stamped'](
                 header=classes['std_msgs/msg/Header'](stamp=classes[
                     'builtin_interfaces/msg/Time'](sec=0, nanosec=stamp), frame_id='stack'),
                 vector=classes['geometry_msgs/msg/Vector3'](x=0.0, y=float(k), z=0.0))
             bag.write('/refuel/angular_velocity', received,
-                      types.serialize(msg, 'geometry_msgs/msg/Vector3Stamped'))
+                      types.serialize(msg, 'geometry_msgs/msg/Vector3Stamped'), publish_ns=sent)
             transfer = classes['std_msgs/msg/Float64MultiArray'](
                 layout=classes['std_msgs/msg/MultiArrayLayout'](dim=[], data_offset=0),
                 data=np.array([float(k)]))
             bag.write('/refuel/transfer', received + 40_000,
-                      types.serialize(transfer, 'std_msgs/msg/Float64MultiArray'))
+                      types.serialize(transfer, 'std_msgs/msg/Float64MultiArray'),
+                      publish_ns=sent + 20_000)
     arrays = load_log(tmp_path / 'rec')
     rate, transfer = arrays['/refuel/angular_velocity'], arrays['/refuel/transfer']
     np.testing.assert_allclose(transfer.t, rate.t, atol=1e-12)

@@ -57,6 +57,12 @@ def _state_topics(truth):
             if truth.counts[t] and t not in ('/refuel/control_torque', '/refuel/flow_rate_cmd')]
 
 
+def _published(bag, topic):
+    """A topic's CDR bytes in publishing order (the publisher's source timestamps): log time
+    is reception, and DDS may deliver a transient-local history after the first live sample."""
+    return [d for _, _, _, d in sorted(bag.records([topic]), key=lambda r: r[2])]
+
+
 def _stamps(bag, topic):
     from refuel_ros.log import types
     out = []
@@ -84,10 +90,10 @@ def test_recorder_started_first_has_every_step_from_step_0(ros_domain, tmp_path)
     assert len(topics) >= 12 and truth_bag.counts['/refuel/attitude'] == 401
     for topic in topics:
         expected = [d for _, _, d in truth_bag.raw_messages([topic])]
-        recorded = [d for _, _, d in live_bag.raw_messages([topic])]
+        recorded = _published(live_bag, topic)
         assert len(recorded) == len(expected), topic
         assert recorded == expected, topic  # the very bytes sim_node published
-    assert _stamps(live_bag, '/refuel/attitude')[0] == 0  # step 0
+    assert min(_stamps(live_bag, '/refuel/attitude')) == 0  # step 0
     assert truth_bag.counts['/diagnostics'] >= 4  # the node's record has every output
     assert truth_bag.counts['/refuel/markers'] >= 4
     for log in (truth, live):  # both read in rosbag2 (its read_metadata, ported)
@@ -111,15 +117,31 @@ def test_recorder_started_later_has_no_gap_from_its_start(ros_domain, tmp_path):
     finally:
         assert sim.stop() == 0, ''.join(sim.lines)
     truth_bag, live_bag = BagReader(truth), BagReader(live)
-    stamps = _stamps(live_bag, '/refuel/attitude')
+    stamps = np.sort(_stamps(live_bag, '/refuel/attitude'))
     assert stamps[0] > 0  # it came late: not from step 0 (history 20 steps)
     assert set(np.diff(stamps)) == {10_000_000}  # every 10 ms step, no gap
     for topic in _state_topics(truth_bag):
         expected = [d for _, _, d in truth_bag.raw_messages([topic])]
-        recorded = [d for _, _, d in live_bag.raw_messages([topic])]
+        recorded = _published(live_bag, topic)
         assert len(recorded) > (10 if topic == '/refuel/markers' else 100), topic
         start = expected.index(recorded[0])
         assert expected[start:start + len(recorded)] == recorded, topic  # contiguous
+    import yaml
+    custom = yaml.safe_load((live / 'metadata.yaml').read_text())[
+        'rosbag2_bagfile_information']['custom_data']
+    assert custom['messages_lost'] == '0'  # history older than its start is not a loss
+    assert int(custom['not_recorded_before_start /refuel/attitude']) > 0
+    for _, log_ns, publish_ns, _ in live_bag.records():
+        assert log_ns >= publish_ns  # each message's own reception, not a burst's
+    from refuel_ros.analysis.arrays import load_log
+    arrays, truth_arrays = load_log(live), load_log(truth)
+    transfer = arrays['/refuel/transfer']  # no header: put at its step's stamp
+    assert set(transfer.t) <= set(arrays['/refuel/mass_properties'].t)
+    assert np.allclose(np.diff(transfer.t), 0.01)
+    at = {round(t, 6): row for t, row in zip(truth_arrays['/refuel/transfer'].t,
+                                             truth_arrays['/refuel/transfer'].fields['data'])}
+    for t, row in zip(transfer.t, transfer.fields['data']):
+        np.testing.assert_array_equal(row, at[round(t, 6)])  # the right step's values
 
 
 def test_a_killed_recorder_loses_at_most_about_flush_period(ros_domain, tmp_path):

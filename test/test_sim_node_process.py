@@ -119,3 +119,25 @@ def test_pause_resume_step_and_reset_each_log_one_line(ros_domain, ros_context):
         node.destroy_node()
         proc.send_signal(signal.SIGINT)
         proc.communicate(timeout=30)
+
+
+def test_identical_runs_give_byte_identical_logs(ros_domain, tmp_path):
+    """Fast CDR's uninitialised padding is zeroed in what the node records and publishes:
+    no heap bytes in a log, and the same run twice gives the same bytes."""
+    from refuel_ros.log import types
+    logs = []
+    for name in ('one', 'two'):
+        logs.append(tmp_path / name)
+        proc = _start(ros_domain, '-p', 'real_time_factor:=0.0', '-p', 'duration_s:=2',
+                      '-p', f'record:={logs[-1]}', '-p', 'markers_hz:=0', '-p', 'name_check_s:=0')
+        out, _ = proc.communicate(timeout=60)
+        assert proc.returncode == 0, out
+    one, two = BagReader(logs[0]), BagReader(logs[1])
+    for topic, msgtype in one.topics.items():
+        if topic == '/diagnostics':  # wall-clock values (achieved real-time factor)
+            continue
+        a = [d for _, _, d in one.raw_messages([topic])]
+        assert a == [d for _, _, d in two.raw_messages([topic])], topic
+        for data in a:  # every padding byte zero: rosbags' encoding, which writes zeros
+            clean = types.serialize(types.deserialize(data, msgtype), msgtype)
+            assert data == clean + bytes(-len(clean) % 4), topic

@@ -1,9 +1,9 @@
 """A log as numpy arrays, one ``TopicArrays`` per topic (DESIGN.md §4 logs; any rosbag2 MCAP).
 
 Times are header stamps (sim time for refuel_ros topics) in seconds. A message without a
-header (refuel/transfer) gets the log time, which in a recorder log is the wall clock at
-reception: there it is put on the stamps' time base, as the stamp of the stamped message
-received nearest in log time (the same step), so every topic of a log plots on one time base.
+header (refuel/transfer) gets the log time in a sim-time log; in a recorder log (wall-clock
+log and publish times) it gets the stamp of the stamped message published last before it
+(the same step), so every topic of a log plots on one time base.
 Field arrays by message type (units as on the topics):
 
 QuaternionStamped  quaternion (N, 4) as (w, x, y, z)
@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..log import BagReader
+from ..log import BagReader, types
 
 
 @dataclass
@@ -61,51 +61,53 @@ def load_log(path, topics=None):
     """{topic: TopicArrays} for every topic of a supported type in the log at path."""
     bag = BagReader(path)
     wanted = [t for t, ty in bag.topics.items() if ty in _EXTRACT and (not topics or t in topics)]
-    rows = {t: ([], []) for t in wanted}
+    rows = {t: ([], [], []) for t in wanted}  # stamps, values, publish times
     labels, frames = {}, {}
-    stamped_log, stamped_sim = [], []  # (log time, stamp) of stamped messages, s
-    for topic, t_ns, msg in bag.messages(wanted):
+    stamped_pub, stamped_sim = [], []  # publish time and stamp of every stamped message, s
+    for topic, t_ns, pub_ns, data in bag.records(wanted):
+        msg = types.deserialize(data, bag.topics[topic])
         header = getattr(msg, 'header', None)
+        stamp = None
         if header is not None:
             stamp = header.stamp.sec + 1e-9 * header.stamp.nanosec
-            stamped_log.append(t_ns * 1e-9)
+            stamped_pub.append(pub_ns * 1e-9)
             stamped_sim.append(stamp)
             frames.setdefault(topic, header.frame_id)
-        rows[topic][0].append(stamp if header is not None else None)
+        rows[topic][0].append(stamp)
         rows[topic][1].append(_EXTRACT[bag.topics[topic]](msg))
-        rows[topic][1][-1]['_log'] = t_ns * 1e-9
+        rows[topic][2].append(pub_ns * 1e-9)
         if topic not in labels and bag.topics[topic] == 'std_msgs/msg/Float64MultiArray':
             dims = msg.layout.dim
             labels[topic] = tuple(dims[0].label.split(',')) if dims else ()
-    to_sim = _log_to_stamp(np.array(stamped_log), np.array(stamped_sim))
+    to_sim = _publish_to_stamp(np.array(stamped_pub), np.array(stamped_sim))
     out = {}
-    for topic, (times, values) in rows.items():
+    for topic, (times, values, published) in rows.items():
         if not times:
             continue
-        log_t = np.array([v.pop('_log') for v in values])
-        t = np.array(times, dtype=float) if times[0] is not None else to_sim(log_t)
+        t = np.array(times, dtype=float) if times[0] is not None else to_sim(
+            np.array(published))
+        order = np.argsort(t, kind='stable')  # reception order may differ (a late history)
         keys = values[0].keys()
-        out[topic] = TopicArrays(topic, bag.topics[topic], t,
-                                 {k: np.array([v[k] for v in values], dtype=float) for k in keys},
+        out[topic] = TopicArrays(topic, bag.topics[topic], t[order],
+                                 {k: np.array([v[k] for v in values], dtype=float)[order]
+                                  for k in keys},
                                  labels.get(topic, ()), frames.get(topic, ''))
     return out
 
 
-def _log_to_stamp(log_t, stamp):
-    """Log time -> stamp time base: the identity in a sim-time log (log time = stamp), else
-    the stamp of the stamped message with the nearest log time."""
-    if len(log_t) == 0 or np.allclose(log_t, stamp, rtol=0.0, atol=1e-6):
+def _publish_to_stamp(published, stamp):
+    """Publish time -> stamp time base. The identity in a sim-time log (publish time = stamp);
+    else the stamp of the last stamped message published at or before (sim_node publishes a
+    step's messages together, refuel/transfer after refuel/mass_properties; publish times are
+    the publisher's own, kept also for a transient-local history that arrives in a burst)."""
+    if len(published) == 0 or np.allclose(published, stamp, rtol=0.0, atol=1e-6):
         return lambda t: t
-    order = np.argsort(log_t, kind='stable')
-    log_t, stamp = log_t[order], stamp[order]
+    order = np.argsort(published, kind='stable')
+    published, stamp = published[order], stamp[order]
 
-    def nearest(t):
-        i = np.clip(np.searchsorted(log_t, t), 1, len(log_t) - 1) if len(log_t) > 1 \
-            else np.zeros(len(t), dtype=int)
-        if len(log_t) > 1:
-            i = np.where(np.abs(log_t[i - 1] - t) <= np.abs(log_t[i] - t), i - 1, i)
-        return stamp[i]
-    return nearest
+    def last_before(t):
+        return stamp[np.clip(np.searchsorted(published, t, side='right') - 1, 0, None)]
+    return last_before
 
 
 def find(arrays, name):

@@ -262,6 +262,11 @@ class BagReader:
 
     def raw_messages(self, topics=None):
         """Yield (topic, log_time_ns, cdr_bytes) in log-time order."""
+        for topic, log_time, _, data in self.records(topics):
+            yield topic, log_time, data
+
+    def records(self, topics=None):
+        """Yield (topic, log_time_ns, publish_time_ns, cdr_bytes) in log-time order."""
         with self._open() as f:
             records = make_reader(f).iter_messages(topics=topics)
             while True:
@@ -272,7 +277,7 @@ class BagReader:
                 except Exception as exc:  # noqa: BLE001 - a damaged chunk mid-file
                     raise RefuelError(f'{self.mcap_path}: damaged data ({type(exc).__name__}:'
                                       f' {str(exc)[:80]})') from None
-                yield channel.topic, message.log_time, message.data
+                yield channel.topic, message.log_time, message.publish_time, message.data
 
     def messages(self, topics=None):
         """Yield (topic, log_time_ns, decoded message) in log-time order."""

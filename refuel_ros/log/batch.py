@@ -31,6 +31,7 @@ class BatchEncoder:
         self.msgtype = msgtype
         self.template = np.frombuffer(types.serialize(template, msgtype), dtype=np.uint8)
         fields, end = _layout(msgtype, template, 0, '')
+        self.covered = _covered(fields, end)
         if end + HEADER_BYTES != len(self.template):
             raise AssertionError(f'{msgtype}: CDR layout walk ends at {end + HEADER_BYTES}, '
                                  f'rosbags wrote {len(self.template)} bytes')
@@ -47,6 +48,32 @@ class BatchEncoder:
             offset, dtype = self.fields[path]
             rows[:, offset:offset + dtype.itemsize].view(dtype)[:, 0] = values
         return rows
+
+
+def padding(msgtype, message):
+    """[(start, end)] byte ranges of the CDR of message (a rosbags message of msgtype) that
+    are alignment padding: the bytes Fast CDR leaves uninitialised."""
+    encoder = BatchEncoder(msgtype, message)
+    gaps, pos = [], HEADER_BYTES
+    for start, end in encoder.covered:
+        if start > pos:
+            gaps.append((pos, start))
+        pos = max(pos, end)
+    if pos < encoder.size:
+        gaps.append((pos, encoder.size))
+    return gaps
+
+
+def _covered(fields, end):
+    """Sorted (start, end) byte ranges, header included, that hold data: numbers, string
+    bytes with their length and NUL, sequence lengths (recorded by _layout as 'len' and
+    'str' entries beside the numbers)."""
+    ranges = []
+    for path, offset, dtype in fields:
+        width = np.dtype(dtype).itemsize if not str(dtype).startswith('S') else \
+            int(str(dtype)[1:]) + 1
+        ranges.append((offset + HEADER_BYTES, offset + HEADER_BYTES + width))
+    return sorted(ranges)
 
 
 def _align(pos, size):
@@ -72,9 +99,13 @@ def _field(kind, detail, value, pos, path, fields):
             if base == 'wstring':
                 raise NotImplementedError(f'{path}: wstring')
             size = len(value.encode())
-            pos = _align(pos, 4) + 4
+            pos = _align(pos, 4)
+            fields.append((f'{path}#length', pos, '<u4'))
+            pos += 4
             if size:  # its bytes (values of exactly this length: the length prefix is fixed)
                 fields.append((path, pos, f'S{size}'))
+            else:
+                fields.append((f'{path}#nul', pos, 'u1'))
             return pos + size + 1
         size, dtype = _PRIMITIVES[base]
         pos = _align(pos, size)
@@ -82,7 +113,9 @@ def _field(kind, detail, value, pos, path, fields):
         return pos + size
     (element_kind, element_detail), count = detail
     if kind == Nodetype.SEQUENCE:
-        pos = _align(pos, 4) + 4
+        pos = _align(pos, 4)
+        fields.append((f'{path}#count', pos, '<u4'))
+        pos += 4
         count = len(value)
     for i in range(count):
         pos = _field(element_kind, element_detail, value[i], pos, f'{path}[{i}]', fields)

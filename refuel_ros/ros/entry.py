@@ -8,7 +8,7 @@ import importlib
 import sys
 
 from .stopping import Signals
-from .usage import print_usage, wants_help
+from .usage import check_arguments, print_usage, wants_help
 
 
 def _run(module):
@@ -16,6 +16,9 @@ def _run(module):
     node = importlib.import_module(f'refuel_ros.ros.{module}')
     if wants_help(sys.argv):
         return print_usage(node, module)
+    status = check_arguments(sys.argv, module)
+    if status is not None:
+        return status
     return node.main(signals=signals)
 
 

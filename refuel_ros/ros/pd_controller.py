@@ -14,7 +14,7 @@ import math
 from rclpy.node import Node
 
 from geometry_msgs.msg import QuaternionStamped, Vector3Stamped
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 
 from ..messages import ANGULAR_VELOCITY, ATTITUDE, CONTROL_TORQUE
 from ..dynamics.rotation import normalized
@@ -35,13 +35,19 @@ def pd_torque(q, q_target, omega, kp, kd):
     return tuple(-kp * 2.0 * sign * e - kd * wi for e, wi in zip((ex, ey, ez), omega))
 
 
+def _gain(text):
+    return ParameterDescriptor(description=text, floating_point_range=[
+        FloatingPointRange(from_value=0.0, to_value=GAIN_MAX, step=0.0)])
+
+
+GAIN_MAX = 1.0e9  # finite, non-negative gains: a negative kd pumps energy in
 PARAMETERS = {
-    'kp': (2.0, ParameterDescriptor(description='N·m per rad')),
-    'kd': (200.0, ParameterDescriptor(description='N·m per rad/s')),
+    'kp': (2.0, _gain('N·m per rad (changeable live)')),
+    'kd': (200.0, _gain('N·m per rad/s (changeable live)')),
     'hold_initial': (True, ParameterDescriptor(
-        description='hold the first attitude received (else target_xyzw)')),
+        description='hold the first attitude received (else target_xyzw)', read_only=True)),
     'target_xyzw': ([0.0, 0.0, 0.0, 1.0], ParameterDescriptor(
-        description='target attitude of stack w.r.t. eci, x y z w')),
+        description='target attitude of stack w.r.t. eci, x y z w', read_only=True)),
 }
 TOPICS = (
     ('refuel/attitude', 'geometry_msgs/QuaternionStamped', 'in', 'q of stack w.r.t. eci'),

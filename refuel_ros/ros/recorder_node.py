@@ -19,7 +19,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 
 from ..errors import RefuelError
 from ..log.bag import BagWriter
@@ -30,8 +30,12 @@ from .types import RclpyTypes
 DEFAULT_TOPICS = ('/clock', '/diagnostics')  # plus every topic under refuel/ (namespaced)
 
 
-def _descriptor(text, read_only=True):
-    return ParameterDescriptor(description=text, read_only=read_only)
+def _descriptor(text, read_only=True, low=None, high=None):
+    descriptor = ParameterDescriptor(description=text, read_only=read_only)
+    if low is not None:  # a range: rclpy refuses out-of-range, inf and nan at declaration
+        descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high,
+                                                              step=0.0)]
+    return descriptor
 
 
 PARAMETERS = {
@@ -40,10 +44,12 @@ PARAMETERS = {
                                  '/diagnostics')),
     'all_topics': (False, _descriptor('record every topic')),
     'discovery_period_s': (0.25, _descriptor('wall seconds between graph scans for new '
-                                             'topics')),
+                                             'topics', low=0.001, high=3600.0)),
     'flush_period_s': (1.0, _descriptor('wall seconds between chunk closes: the most a '
-                                        'SIGKILL can lose (0: by size only)')),
-    'status_period_s': (5.0, _descriptor('wall seconds between status lines (0: none)')),
+                                        'SIGKILL can lose (0: by size only)',
+                                        low=0.0, high=3600.0)),
+    'status_period_s': (5.0, _descriptor('wall seconds between status lines (0: none)',
+                                         low=0.0, high=3600.0)),
 }
 TOPICS = (
     ('refuel/*, /clock, /diagnostics', '(as published)', 'in', 'recorded raw, as offered'),
@@ -62,22 +68,26 @@ class RecorderNode(Node):
             raise RefuelError('recorder_node needs -p output:=<log directory>')
         self.topics = [t for t in self.get_parameter('topics').value if t]
         self.all_topics = self.get_parameter('all_topics').value
+        self._sim_time = self.get_parameter('use_sim_time').value
+        # every parameter is checked (declare) before the log directory is made: a bad one
+        # must not leave a directory that blocks the next try
         self.bag = BagWriter(output, {'generator': 'recorder_node'})
         self.types = RclpyTypes()
         self.subscribed = {}
         self.count = 0
         self.bytes = 0
         self.lost = {}  # topic -> messages the middleware reports lost before we took them
+        self.before_start = {}  # topic -> older than a late join: never ours to record
+        self.taken = {}  # topic -> messages recorded
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         steady = Clock(clock_type=ClockType.STEADY_TIME)  # wall periods, also with sim time
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
-        self.create_timer(_positive(self, 'discovery_period_s'), self._discover, clock=steady)
+        self.create_timer(self.get_parameter('discovery_period_s').value, self._discover,
+                          clock=steady)
         self.flushes = 0
-        if self.get_parameter('flush_period_s').value < 0.0:
-            raise RefuelError('parameter flush_period_s must be >= 0 (0: close chunks by size '
-                              'only)')
         if self.get_parameter('flush_period_s').value > 0.0:
-            self.create_timer(_positive(self, 'flush_period_s'), self._flush, clock=steady)
+            self.create_timer(self.get_parameter('flush_period_s').value, self._flush,
+                              clock=steady)
         period = self.get_parameter('status_period_s').value
         if period > 0.0:
             self.create_timer(period, self._log_status, clock=steady)
@@ -119,6 +129,8 @@ class RecorderNode(Node):
         self.bag.add_topic(name, msgtype, type_hash=str(infos[0].topic_type_hash),
                            qos=[offered_qos(q) for q in offered])
         self.lost[name] = 0
+        self.before_start[name] = 0
+        self.taken[name] = 0
         events = SubscriptionEventCallbacks(
             message_lost=lambda info, n=name: self._on_lost(n, info))
         self.subscribed[name] = self.create_subscription(
@@ -133,8 +145,7 @@ class RecorderNode(Node):
         conditions, wait set); taking the backlog here, with the same take_message call the
         executor makes, lets one callback record a burst.
         """
-        now = self.get_clock().now().nanoseconds
-        self._write(name, now, data, info)
+        self._write(name, data, info)
         sub = self.subscribed.get(name)
         if sub is None:
             return
@@ -143,10 +154,18 @@ class RecorderNode(Node):
                 taken = sub.handle.take_message(sub.msg_type, True)
                 if taken is None:
                     return
-                self._write(name, now, *taken)
+                self._write(name, *taken)
 
     def _on_lost(self, name, info):
-        """The middleware's message-lost event (as rosbag2's recorder counts them)."""
+        """The middleware's message-lost event (as rosbag2's recorder counts them). Reported
+        before the topic's first message, it is the part of a transient-local publisher's
+        run that left its history before this recorder joined: counted apart, not a loss."""
+        if self.taken[name] == 0:
+            self.before_start[name] += info.total_count_change
+            self.get_logger().info(
+                f'{name}: joined late; {self.before_start[name]} earlier messages had left '
+                'the publisher\'s history (recording from its oldest kept one)')
+            return
         self.lost[name] += info.total_count_change
         self.get_logger().warning(f'{name}: {info.total_count_change} messages lost before '
                                   f'they could be recorded ({self.lost[name]} in all)',
@@ -161,13 +180,20 @@ class RecorderNode(Node):
         values = {'messages_recorded': self.count, 'messages_lost': lost,
                   'bytes_recorded': self.bytes}
         values.update({f'lost {name}': n for name, n in self.lost.items() if n})
+        values['not_recorded_before_start'] = sum(self.before_start.values())
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.get_clock().now().to_msg()
         self.diagnostics_pub.publish(msg)
 
-    def _write(self, name, t_ns, data, info):
+    def _write(self, name, data, info):
+        """Log time: the middleware's reception time of this very message (rosbag2's
+        received_timestamp), or the node's clock with use_sim_time; never one time for a
+        burst taken together (a transient-local history arrives as one)."""
+        received = info.get('received_timestamp') if not self._sim_time else None
+        t_ns = received or self.get_clock().now().nanoseconds
         self.bag.write(name, t_ns, data, publish_ns=info.get('source_timestamp') or t_ns)
+        self.taken[name] += 1
         self.count += 1
         self.bytes += len(data)
 
@@ -187,16 +213,11 @@ class RecorderNode(Node):
         lost = sum(self.lost.values())
         self.bag.custom_data['messages_lost'] = str(lost)
         self.bag.custom_data.update({f'messages_lost {n}': str(c) for n, c in self.lost.items()})
+        self.bag.custom_data.update({f'not_recorded_before_start {n}': str(c)
+                                     for n, c in self.before_start.items() if c})
         self.bag.close()
         say(self, f'log finalised: {self.count} messages' + (
             f', {lost} lost in the middleware before recording' if lost else ''))
-
-
-def _positive(node, name):
-    value = node.get_parameter(name).value
-    if not value > 0.0:
-        raise RefuelError(f'parameter {name} must be > 0, got {value}')
-    return value
 
 
 def main(args=None, signals=None):

@@ -167,7 +167,7 @@ class SimNode(Node):
                                       self.scenario.tank_index(tr.target), self.torque_sources)
         self.picture = MarkerBuilder(self.types, self.scenario)
         self.markers_hz = p['markers_hz']
-        self._markers_due = 0.0  # monotonic time from which the next markers may go out
+        self._markers_due = -math.inf  # monotonic time from which the next markers may go out
         self.markers_sent = collections.deque(maxlen=1000)  # when they went out (monotonic)
         self._create_interfaces(p)
         self.recording = None
@@ -180,6 +180,7 @@ class SimNode(Node):
             self._register_recording()
 
         self._reset_run_state()
+        self._ticked = False
         self.paused = p['start_paused']
         self._publish(first)
         self._publish_diagnostics()  # at once: a twin learns our age without waiting 1 s
@@ -244,10 +245,10 @@ class SimNode(Node):
     def _register_recording(self):
         for topic, msgtype in output_topics(self.torque_sources).items():
             name = self.clock_topic if topic == CLOCK else self.pubs[topic].topic_name
-            self.recording.add_topic(name, msgtype, self.state_qos)
+            self.recording.add_topic(name, msgtype, self.state_qos, fixed=True)
         self.recording.add_topic(self.markers_pub.topic_name,
                                  'visualization_msgs/msg/MarkerArray',
-                                 self.markers_pub.qos_profile)
+                                 self.markers_pub.qos_profile, fixed=True)
         self.recording.add_topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray',
                                  self.diagnostics_pub.qos_profile)
         for topic, msgtype in ((CONTROL_TORQUE, 'geometry_msgs/msg/Vector3Stamped'),
@@ -310,6 +311,7 @@ class SimNode(Node):
                    if info.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT)
 
     def _on_reset(self, request, response):
+        t_before = self.sim.t
         if self.recording is not None:
             try:
                 self.recording.note_reset(stamp_ns(self.sim.t))
@@ -317,7 +319,6 @@ class SimNode(Node):
                 self._record_failed(exc)
         self.sim.reset()
         self._reset_run_state(keep_controller=True)
-        t_before = self.sim.t
         self._publish(self.sim.sample())
         self.get_logger().info(f'reset at t = {t_before:.3f} s to the scenario\'s initial '
                                'state (refuel/reset)')
@@ -394,6 +395,9 @@ class SimNode(Node):
         """Do what is due now (at most one step); return seconds until something is next due."""
         now = time.monotonic()
         self.name_check.poll(now)
+        if not self._ticked:  # the schedule starts with the loop, not with __init__ (which
+            self._ticked = True  # publishes step 0 and its markers first): no late first steps
+            self._schedule_from_now()
         if self.done or self.paused:
             return 0.1
         if self.commands.awaiting is not None:
@@ -443,9 +447,12 @@ class SimNode(Node):
         if self.lockstep:
             self.commands.awaiting = stamp_ns(self.sim.t)
             self.await_started = time.monotonic()
-        if self.duration > 0.0 and self.sim.t >= self.duration - 1e-9:
+        if self._at_end():
             self.done = True
             self.get_logger().info(f'duration {self.duration:g} s reached')
+
+    def _at_end(self):
+        return self.duration > 0.0 and self.sim.t >= self.duration - 1e-9
 
     def _publish(self, sample):
         """Publish one step's outputs; record them all first, so that a signal landing
@@ -466,9 +473,14 @@ class SimNode(Node):
         """refuel/markers at most markers_hz per wall second (drawing costs ~1 ms, far more
         than a step), always for step 0."""
         now = time.monotonic()
-        if self.markers_hz <= 0.0 or (now < self._markers_due and self.steps > 0):
+        if self.markers_hz <= 0.0 or (now < self._markers_due and self.steps > 0
+                                      and not self._at_end()):
             return
-        self._markers_due = now + 1.0 / self.markers_hz
+        # the next slot one period after the one that was due, so the rate holds at
+        # markers_hz with discrete steps; after a pause (behind by more), a period from now
+        period = 1.0 / self.markers_hz
+        due = self._markers_due + period
+        self._markers_due = due if due > now - period else now + period
         self.markers_sent.append(now)
         msg = self.picture.markers(sample)
         self.markers_pub.publish(self._record(self.markers_pub.topic_name,

@@ -5,12 +5,34 @@ import sys
 HELP_FLAGS = ('-h', '--help')
 
 
+_VALUE_FLAGS = ('-p', '--param', '-r', '--remap', '--params-file', '-e', '--enclave',
+                '--log-level', '--log-config-file', '--log-file-name')  # rcl's, take a value
+
+
 def wants_help(argv):
-    """-h/--help before --ros-args (after it, the arguments are rcl's)."""
+    """-h/--help anywhere but as the value of a ROS flag (-p record:=--help is a path)."""
     args = argv[1:]
-    if '--ros-args' in args:
-        args = args[:args.index('--ros-args')]
-    return any(a in HELP_FLAGS for a in args)
+    return any(a in HELP_FLAGS and (i == 0 or args[i - 1] not in _VALUE_FLAGS)
+               for i, a in enumerate(args))
+
+
+def own_arguments(argv):
+    """The arguments before --ros-args: the node's own (rcl takes the rest)."""
+    args = argv[1:]
+    return args[:args.index('--ros-args')] if '--ros-args' in args else args
+
+
+def check_arguments(argv, name):
+    """None to go on, or an exit status after printing why (--version, an unknown option)."""
+    for arg in own_arguments(argv):
+        if arg == '--version':
+            from .. import __version__
+            print(f'{name} (refuel_ros) {__version__}')
+            return 0
+        print(f'{name}: unknown argument {arg!r}; parameters go after --ros-args '
+              f'(-p NAME:=VALUE); see {name} --help', file=sys.stderr)
+        return 2
+    return None
 
 
 def usage(module, name):
