@@ -8,10 +8,11 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
+
+from processes import LineReader
 
 pytest.importorskip('rclpy')
 pytestmark = pytest.mark.ros
@@ -73,20 +74,6 @@ def fresh(tmp_path, ros_domain):
     return work, env, tmp_path
 
 
-def _wait_for(proc, text, timeout=60.0):
-    import select
-    seen, deadline = [], time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if select.select([proc.stdout], [], [], 0.1)[0]:
-            line = proc.stdout.readline()
-            if not line:
-                break
-            seen.append(line)
-            if text in line:
-                return
-    raise AssertionError(f'{text!r} not printed:\n{"".join(seen)}')
-
-
 @pytest.mark.parametrize('index', range(len(_blocks())))
 def test_readme_block_runs(index, fresh):
     work, env, tmp = fresh
@@ -111,7 +98,7 @@ def test_readme_block_runs(index, fresh):
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                 start_new_session=True)
         try:
-            _wait_for(proc, 'recording to')
+            LineReader(proc).wait_for('recording to')
             _run('set -e\n' + script[background], work, env)  # the replay, recorded
         finally:
             os.killpg(proc.pid, signal.SIGINT)

@@ -2,7 +2,6 @@
 from step 0, equal byte for byte to sim_node's own recording; started later it has every step
 from its start with no gap; killed, it loses at most about flush_period_s."""
 import os
-import select
 import signal
 import subprocess
 import sys
@@ -12,6 +11,7 @@ import numpy as np
 import pytest
 
 from refuel_ros.log import BagReader
+from processes import LineReader
 from refuel_ros.log.repair import repair
 from rosbag2_port import read_metadata
 
@@ -29,27 +29,27 @@ class Process:
                                      env=env, stdout=subprocess.PIPE,
                                      stderr=subprocess.STDOUT, text=True,
                                      stdin=subprocess.DEVNULL)
-        self.lines = []
+        self.reader = LineReader(self.proc)
+        self.lines = self.reader.lines
 
     def wait_for(self, text, timeout=60.0):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if select.select([self.proc.stdout], [], [], 0.1)[0]:
-                line = self.proc.stdout.readline()
-                if not line:
-                    break
-                self.lines.append(line)
-                if text in line:
-                    return
-        self.proc.kill()
-        raise AssertionError(f'{text!r} not printed:\n{"".join(self.lines)}')
+        return self.reader.wait_for(text, timeout)
 
     def stop(self, sig=signal.SIGINT, timeout=60.0):
         if self.proc.poll() is None:
             self.proc.send_signal(sig)
-        out, _ = self.proc.communicate(timeout=timeout)
-        self.lines.append(out)
+        self.proc.wait(timeout=timeout)
+        self.lines.append(self.reader.rest())
         return self.proc.returncode
+
+
+def _wait_for_count(recorder, count, timeout=120.0):
+    """Until the recorder's status line says it has recorded count messages."""
+    deadline = time.monotonic() + timeout
+    while True:
+        line = recorder.wait_for('messages,', timeout=max(1.0, deadline - time.monotonic()))
+        if int(line.splitlines()[-1].split(']: ')[-1].split()[0]) >= count:
+            return
 
 
 def _state_topics(truth):
@@ -110,8 +110,7 @@ def test_recorder_started_later_has_no_gap_from_its_start(ros_domain, tmp_path):
         recorder = Process(ros_domain, 'recorder_node', '-p', f'output:={live}',
                            '-p', 'status_period_s:=0.5')
         try:
-            for _ in range(4):
-                recorder.wait_for('messages,')
+            _wait_for_count(recorder, 3000)  # by its own status lines: 200+ steps
         finally:
             assert recorder.stop() == 0, ''.join(recorder.lines)
     finally:
@@ -151,8 +150,9 @@ def test_a_killed_recorder_loses_at_most_about_flush_period(ros_domain, tmp_path
     try:
         recorder = Process(ros_domain, 'recorder_node', '-p', f'output:={live}',
                            '-p', f'flush_period_s:={flush}', '-p', 'status_period_s:=0.5')
+        _wait_for_count(recorder, 3000)
         for _ in range(6):
-            recorder.wait_for('messages,')  # 3 s: several flushes
+            recorder.wait_for('messages,')  # 3 s more: several flushes
         killed_at = time.time_ns()
         recorder.stop(sig=signal.SIGKILL)
     finally:

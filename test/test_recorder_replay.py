@@ -61,8 +61,8 @@ def test_recorder_keeps_every_message_byte_identical(ros_context, tmp_path):
     recorder.destroy_node()
     truth_bag, live_bag = BagReader(truth), BagReader(live)
     assert _metadata_counts(live) == live_bag.counts
-    for topic in topics:
-        recorded = [d for _, _, d in live_bag.raw_messages([topic])]
+    for topic in topics:  # in publishing order (log time is reception)
+        recorded = [d for _, _, _, d in sorted(live_bag.records([topic]), key=lambda r: r[2])]
         expected = [d for _, _, d in truth_bag.raw_messages([topic])]
         assert recorded == expected, topic  # the very bytes, /clock included
         assert len(recorded) == 201

@@ -1,14 +1,13 @@
 """sim_node as users start it: the console script in its own process, stopped by a signal."""
 import os
-import select
 import shutil
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 
+from processes import LineReader
 from refuel_ros.log import BagReader
 
 pytest.importorskip('rclpy')
@@ -26,20 +25,10 @@ def _start(ros_domain, *ros_args, env=None, preexec_fn=None):
 
 
 def _wait_for_line(proc, text, timeout=30.0):
-    """Read the child's output until a line contains text; return everything read."""
-    seen = []
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        ready, _, _ = select.select([proc.stdout], [], [], 0.1)
-        if ready:
-            line = proc.stdout.readline()
-            if not line:
-                break
-            seen.append(line)
-            if text in line:
-                return ''.join(seen)
-    proc.kill()
-    raise AssertionError(f'{text!r} not printed within {timeout} s:\n{"".join(seen)}')
+    """Read the child's output until a line contains text; return everything read so far."""
+    if not hasattr(proc, 'reader'):
+        proc.reader = LineReader(proc)
+    return proc.reader.wait_for(text, timeout)
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
