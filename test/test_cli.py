@@ -65,3 +65,24 @@ def test_simulate_ends_at_the_duration_asked_for(duration, rate, tmp_path):
                  str(rate), '--out', str(out)]) == 0
     t = [ns for _, ns, _ in BagReader(out).raw_messages(['/refuel/attitude'])]
     assert t[-1] == round(duration * 1e9) and t[0] == 0
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('name', ['2024', 'yes', '1e3'])
+def test_record_takes_paths_that_yaml_would_read_as_numbers(name, tmp_path, ros_domain):
+    import os
+    import signal
+
+    from processes import LineReader
+    pytest.importorskip('rclpy')
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_domain), PYTHONUNBUFFERED='1')
+    proc = subprocess.Popen([sys.executable, '-m', 'refuel_ros', 'record', name], cwd=tmp_path,
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, stdin=subprocess.DEVNULL)
+    try:
+        LineReader(proc).wait_for(f'recording to {name}')
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=60)
+    assert proc.returncode == 0
+    assert (tmp_path / name / 'metadata.yaml').is_file()
