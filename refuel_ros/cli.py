@@ -242,16 +242,16 @@ def cmd_plot(args):
 
 def cmd_compare(args):
     from .analysis.arrays import load_log
-    from .analysis.plots import _rates, compare_figures, overlap, render
+    from .analysis.plots import rates, compare_figures, overlap, render
     out = args.out or 'compare'
     a, b = load_log(args.log_a), load_log(args.log_b)
-    if _rates(a) is None or _rates(b) is None:
+    if rates(a) is None or rates(b) is None:
         raise RefuelError('the logs have no refuel/euler_321 or refuel/angular_velocity '
                           'to compare')
     window = overlap(a, b)
     if window is None:
         raise RefuelError('the logs cover no common sim time: nothing to compare')
-    ta, tb = _rates(a)[0], _rates(b)[0]
+    ta, tb = rates(a)[0], rates(b)[0]
     print(f'compared over t = {window[0]:g} to {window[1]:g} s, the sim time both logs '
           f'cover (A: {ta[0]:g} to {ta[-1]:g} s, B: {tb[0]:g} to {tb[-1]:g} s)')
     figures = compare_figures(a, b, _log_dir(args.log_a).name, _log_dir(args.log_b).name)

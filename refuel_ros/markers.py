@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from .dynamics.rotation import quat_rows
-from .messages import stamps_ns
+from .messages import stamps_ns, xyz_fields
 
 MARKERS = 'refuel/markers'
 MARKERS_TYPE = 'visualization_msgs/msg/MarkerArray'
@@ -98,7 +98,7 @@ class MarkerBuilder:
             q = tr.quaternion.T
             if body.shape.kind == 'cylinder':
                 q = _multiply(q, _TO_AXIS[body.shape.axis])
-            out.update(_xyz(f'markers[{k}].pose.position', place(body.position)))
+            out.update(xyz_fields(f'markers[{k}].pose.position', place(body.position)))
             out.update({f'markers[{k}].pose.orientation.{a}': q[i]
                         for a, i in (('x', 1), ('y', 2), ('z', 3), ('w', 0))})
             k += 1
@@ -107,7 +107,7 @@ class MarkerBuilder:
             fill = np.clip(tr.fuel[:, i] / tank.capacity, 0.0, 1.0)
             full = 2 * tank.radius if tank.model == 'sphere' else 0.25 * self.extent
             size = full * (0.3 + 0.7 * np.cbrt(fill))  # volume ~ fill, never invisible
-            out.update(_xyz(f'markers[{k}].pose.position', tanks[i]))
+            out.update(xyz_fields(f'markers[{k}].pose.position', tanks[i]))
             out.update({f'markers[{k}].scale.{a}': size for a in 'xyz'})
             out[f'markers[{k}].color.r'], out[f'markers[{k}].color.g'] = 1.0 - fill, fill
             k += 1
@@ -115,14 +115,14 @@ class MarkerBuilder:
         flowing = tr.flow_rate != 0.0
         for a, on, off in (('r', 0.1, 0.5), ('g', 0.9, 0.5), ('b', 0.9, 0.5), ('a', 1.0, 0.6)):
             out[f'markers[{k}].color.{a}'] = np.where(flowing, on, off)
-        out.update(_xyz(f'markers[{k}].points[0]', tanks[self.donor]))
-        out.update(_xyz(f'markers[{k}].points[1]', tanks[self.receiver]))
+        out.update(xyz_fields(f'markers[{k}].points[0]', tanks[self.donor]))
+        out.update(xyz_fields(f'markers[{k}].points[1]', tanks[self.receiver]))
         k += 1
         vectors = {'omega': eci(tr.omega), 'angular_momentum': tr.angular_momentum,
                    'torque_total': eci(tr.torques['total'])}
         for name, _, _ in ARROWS:
-            out.update(_xyz(f'markers[{k}].points[1]',
-                            _scaled(vectors[name], 0.75 * self.extent)))
+            out.update(xyz_fields(f'markers[{k}].points[1]',
+                                  _scaled(vectors[name], 0.75 * self.extent)))
             k += 1
         out[f'markers[{k}].text'] = self._legend(tr, vectors)
         return out
@@ -195,10 +195,6 @@ def _target(root, path):
         if index:
             obj = obj[int(index[:-1])]
     return obj, parts[-1]
-
-
-def _xyz(path, values):
-    return {f'{path}.{a}': values[:, i] for i, a in enumerate('xyz')}
 
 
 def _extent(scenario):

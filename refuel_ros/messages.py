@@ -203,25 +203,26 @@ def message_columns(tr, donor, receiver):
     q = tr.quaternion
     out = [(CLOCK, {'clock.sec': sec, 'clock.nanosec': nanosec}),
            (ATTITUDE, {**stamp, **_xyzw('quaternion', q)}),
-           (ANGULAR_VELOCITY, {**stamp, **_xyz('vector', tr.omega)}),
-           (EULER, {**stamp, **_xyz('vector', tr.euler_321)}),
-           (MASS_PROPERTIES, {**stamp, 'inertia.m': tr.mass, **_xyz('inertia.com', tr.com),
+           (ANGULAR_VELOCITY, {**stamp, **xyz_fields('vector', tr.omega)}),
+           (EULER, {**stamp, **xyz_fields('vector', tr.euler_321)}),
+           (MASS_PROPERTIES, {**stamp, 'inertia.m': tr.mass, **xyz_fields('inertia.com', tr.com),
                               **{f'inertia.i{name}': tr.inertia[:, r, c] for name, r, c in (
                                   ('xx', 0, 0), ('xy', 0, 1), ('xz', 0, 2), ('yy', 1, 1),
                                   ('yz', 1, 2), ('zz', 2, 2))}}),
            (TRANSFER, {'data[0]': tr.fuel[:, donor], 'data[1]': tr.fuel[:, receiver],
                        'data[2]': tr.flow_rate, 'data[3]': tr.transferred})]
     for source, torque in tr.torques.items():
-        out.append((torque_topic(source), {**stamp, **_xyz('wrench.torque', torque),
-                                           **_xyz('wrench.force', tr.forces[source])}))
-    out.append((ODOMETRY, {**stamp, **_xyz('pose.pose.position', tr.position),
+        out.append((torque_topic(source), {**stamp, **xyz_fields('wrench.torque', torque),
+                                           **xyz_fields('wrench.force', tr.forces[source])}))
+    out.append((ODOMETRY, {**stamp, **xyz_fields('pose.pose.position', tr.position),
                            **_xyzw('pose.pose.orientation', q),
-                           **_xyz('twist.twist.linear', rotate_to_body_many(q, tr.velocity)),
-                           **_xyz('twist.twist.angular', tr.omega)}))
+                           **xyz_fields('twist.twist.linear', rotate_to_body_many(q, tr.velocity)),
+                           **xyz_fields('twist.twist.angular', tr.omega)}))
     return out
 
 
-def _xyz(path, values):
+def xyz_fields(path, values):
+    """{path.x: values[:, 0], path.y: ..., path.z: ...} of (N, 3) values."""
     return {f'{path}.{axis}': values[:, i] for i, axis in enumerate('xyz')}
 
 

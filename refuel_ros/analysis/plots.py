@@ -102,7 +102,7 @@ def run_figures(arrays):
 
 def overlap(a, b):
     """(start, end) s of sim time both runs cover (by refuel/angular_velocity), or None."""
-    ra, rb = _rates(a), _rates(b)
+    ra, rb = rates(a), rates(b)
     if ra is None or rb is None:
         return None
     start, end = max(ra[0][0], rb[0][0]), min(ra[0][-1], rb[0][-1])
@@ -120,7 +120,7 @@ def compare_figures(a, b, label_a='A', label_b='B'):
     figures = []
     for name, title, get, unit in (
             ('orientation', 'Euler angles', euler_deg, 'deg'),
-            ('angular_velocity', 'Angular velocity', _rates, 'rad/s')):
+            ('angular_velocity', 'Angular velocity', rates, 'rad/s')):
         ta_ya, tb_yb = get(a), get(b)
         if ta_ya is None or tb_yb is None:
             continue
@@ -185,7 +185,8 @@ def _merge_equal(series):
     return merged
 
 
-def _rates(arrays):
+def rates(arrays):
+    """(t, ω (N, 3)) from refuel/angular_velocity, or None."""
     rate = find(arrays, 'refuel/angular_velocity')
     return None if rate is None else (rate.t, rate.fields['vector'])
 

@@ -108,14 +108,10 @@ class Trajectory:
 
     def rows(self, start, stop=None):
         """Samples start..stop-1 as a Trajectory."""
-        sl = slice(start, stop)
-        values = {name: getattr(self, name)[sl] for name in _ARRAYS}
-        for name in _MAPS:
-            values[name] = {k: v[sl] for k, v in getattr(self, name).items()}
-        return Trajectory(tank_names=self.tank_names, euler_frame=self.euler_frame, **values)
+        return self.take(slice(start, stop))
 
     def take(self, indices):
-        """The samples at indices (an integer array) as a Trajectory."""
+        """The samples at indices (an integer array or a slice) as a Trajectory."""
         values = {name: getattr(self, name)[indices] for name in _ARRAYS}
         for name in _MAPS:
             values[name] = {k: v[indices] for k, v in getattr(self, name).items()}

@@ -65,9 +65,10 @@ class NodeRecording:
             for start, end in known[1]:
                 out[start:end] = bytes(end - start)
             return bytes(out)
-        clean = types.serialize(types.deserialize(data, msgtype), msgtype)
+        message = types.deserialize(data, msgtype)
+        clean = types.serialize(message, msgtype)
         if fixed and known is None:
-            layout[2] = (len(clean), padding(msgtype, types.deserialize(clean, msgtype)))
+            layout[2] = (len(clean), padding(msgtype, message))
         return clean
 
     def flush(self):

@@ -462,8 +462,7 @@ class SimNode(Node):
         out += self.builder.messages(sample)
         if self.recording is not None:
             ns = stamp_ns(sample.t)
-            out = [(topic, self._record(self.clock_topic if topic == CLOCK
-                                        else self.pubs[topic].topic_name, ns, msg) or msg)
+            out = [(topic, self._record(self.pubs[topic].topic_name, ns, msg) or msg)
                    for topic, msg in out]
         for topic, msg in out:
             self.pubs[topic].publish(msg)
