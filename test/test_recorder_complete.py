@@ -125,11 +125,6 @@ def test_recorder_started_later_has_no_gap_from_its_start(ros_domain, tmp_path):
         assert len(recorded) > (10 if topic == '/refuel/markers' else 100), topic
         start = expected.index(recorded[0])
         assert expected[start:start + len(recorded)] == recorded, topic  # contiguous
-    import yaml
-    custom = yaml.safe_load((live / 'metadata.yaml').read_text())[
-        'rosbag2_bagfile_information']['custom_data']
-    assert custom['messages_lost'] == '0'  # history older than its start is not a loss
-    assert int(custom['not_recorded_before_start /refuel/attitude']) > 0
     for _, log_ns, publish_ns, _ in live_bag.records():
         assert log_ns >= publish_ns  # each message's own reception, not a burst's
     from refuel_ros.analysis.arrays import load_log

@@ -214,3 +214,23 @@ def test_recorder_keeps_the_offered_qos_and_source_timestamps(ros_context, tmp_p
     assert len(messages) == 5
     for m in messages:
         assert before <= m.publish_time <= m.log_time  # sent, then received
+
+
+def test_losses_before_a_topics_first_message_are_history_not_losses(ros_context, tmp_path):
+    """The rule itself (whether DDS reports the history a late reader missed, and when, is
+    the middleware's timing): a lost event before a topic's first message is counted apart,
+    one after it is a loss."""
+    from types import SimpleNamespace
+    recorder = RecorderNode(context=ros_context, parameter_overrides=[
+        Parameter('output', value=str(tmp_path / 'rule'))])
+    try:
+        name = '/refuel/attitude'
+        recorder.lost[name] = recorder.before_start[name] = recorder.taken[name] = 0
+        recorder._on_lost(name, SimpleNamespace(total_count_change=60))
+        assert (recorder.before_start[name], recorder.lost[name]) == (60, 0)
+        recorder.taken[name] = 1  # a message recorded
+        recorder._on_lost(name, SimpleNamespace(total_count_change=3))
+        assert (recorder.before_start[name], recorder.lost[name]) == (60, 3)
+    finally:
+        recorder.close()
+        recorder.destroy_node()
