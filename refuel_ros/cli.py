@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 
+from .dynamics.simulator import RTOL
 from .errors import RefuelError, clip, fold
 
 DEFAULT_RATE_HZ = 1.0
@@ -110,8 +111,19 @@ def summary(scenario, sim, tr, wall):
         + (f'external torques: {", ".join(scenario.environment.enabled())})'
            if scenario.environment.enabled() else 'torque-free: conserved up to round-off)'),
     ]
+    if sim.line is not None:
+        peak = np.linalg.norm(tr.line_momentum, axis=1).max()
+        lines.append(f'line h_rel    peak {peak:.6g} N m s (the line misses the COM: the '
+                     'propellant in it carries momentum, included in H)')
+    if sim.slosh is not None:
+        n = sim.slosh.n
+        lines.append(f'slosh         peak displacement {np.abs(tr.slosh[:, :n]).max():.3g} m, '
+                     f'{n} axes; energy {tr.kinetic_energy[0] + tr.potential_energy[0]:.6g} -> '
+                     f'{tr.kinetic_energy[-1] + tr.potential_energy[-1]:.6g} J')
     for t, reason in sim.events:
         lines.append(f'flow stopped  at t = {t:.3f} s: {reason}')
+    for t, what in sim.shadow_events:
+        lines.append(f'shadow        at t = {t:.3f} s: {what}')
     return '\n'.join(lines)
 
 
@@ -207,15 +219,15 @@ def cmd_sweep(args):
     for text, scenario in variants:
         duration = args.duration if args.duration is not None else default_duration(scenario)
         sim = Simulator(scenario)
-        tr = run_simulation(sim, duration, args.rate, None, 1e-10, lambda done, total: None)
+        tr = run_simulation(sim, duration, args.rate, None, RTOL, lambda done, total: None)
         h = np.linalg.norm(tr.angular_momentum, axis=1)
         w = np.linalg.norm(tr.omega, axis=1)
         print(f'{text:>16s} {duration:11.1f} {tr.transferred[-1]:9.3f} {w[-1] / w[0]:14.6f} '
               f'{tr.inertia[-1, 1, 1] / tr.inertia[0, 1, 1]:15.6f} {h[-1] / h[0] - 1:11.2e}')
         if args.out:
             write_trajectory(Path(args.out) / f'{key}={text}', tr, scenario, events=sim.events,
-                             generator='refuel simulate', integrator='DOP853 rtol=1e-10',
-                             duration=duration, rate=args.rate, step=None, rtol=1e-10)
+                             generator='refuel simulate', integrator=f'DOP853 rtol={RTOL:g}',
+                             duration=duration, rate=args.rate, step=None, rtol=RTOL)
     return 0
 
 
@@ -336,7 +348,7 @@ def build_parser():
                      help='output samples per sim second (default: %(default)s)')
     sim.add_argument('--step', type=float,
                      help='fixed RK4 step in s (default: adaptive DOP853 with event location)')
-    sim.add_argument('--rtol', type=float, default=1e-10, help='DOP853 relative tolerance')
+    sim.add_argument('--rtol', type=float, default=RTOL, help='DOP853 relative tolerance')
     sim.add_argument('--out', help='log directory to create (rosbag2 MCAP)')
     sim.set_defaults(fn=cmd_simulate)
     sweep = sub.add_parser('sweep', help='run a scenario for several values of one key')

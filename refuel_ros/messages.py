@@ -19,6 +19,9 @@ MASS_PROPERTIES = 'refuel/mass_properties'
 TRANSFER = 'refuel/transfer'
 TORQUE_PREFIX = 'refuel/torque/'
 ODOMETRY = 'refuel/odometry'
+ANGULAR_MOMENTUM = 'refuel/angular_momentum'
+ENERGY = 'refuel/energy'
+SLOSH = 'refuel/slosh'
 CLOCK = '/clock'
 FLOW_RATE_CMD = 'refuel/flow_rate_cmd'
 CONTROL_TORQUE = 'refuel/control_torque'
@@ -33,12 +36,16 @@ TYPES = {
     MASS_PROPERTIES: 'geometry_msgs/msg/InertiaStamped',
     TRANSFER: 'std_msgs/msg/Float64MultiArray',
     ODOMETRY: 'nav_msgs/msg/Odometry',
+    ANGULAR_MOMENTUM: 'geometry_msgs/msg/Vector3Stamped',
+    ENERGY: 'std_msgs/msg/Float64MultiArray',
+    SLOSH: 'std_msgs/msg/Float64MultiArray',
     CLOCK: 'rosgraph_msgs/msg/Clock',
     FLOW_RATE_CMD: 'std_msgs/msg/Float64',
     CONTROL_TORQUE: 'geometry_msgs/msg/Vector3Stamped',
 }
 WRENCH = 'geometry_msgs/msg/WrenchStamped'
 TRANSFER_LABELS = ('donor_fuel_kg', 'receiver_fuel_kg', 'flow_rate_kg_s', 'transferred_kg')
+ENERGY_LABELS = ('kinetic_energy_j', 'rotational_energy_j', 'slosh_potential_energy_j')
 
 
 def torque_topic(source):
@@ -46,10 +53,13 @@ def torque_topic(source):
     return TORQUE_PREFIX + source
 
 
-def output_topics(torque_sources):
-    """{topic: type} of everything the simulator publishes, /clock included."""
+def output_topics(torque_sources, slosh=False):
+    """{topic: type} of everything the simulator publishes, /clock included; slosh: whether
+    the scenario has slosh masses (refuel/slosh)."""
     topics = {t: TYPES[t] for t in (ATTITUDE, ANGULAR_VELOCITY, EULER, MASS_PROPERTIES,
-                                    TRANSFER, ODOMETRY, CLOCK)}
+                                    TRANSFER, ODOMETRY, ANGULAR_MOMENTUM, ENERGY, CLOCK)}
+    if slosh:
+        topics[SLOSH] = TYPES[SLOSH]
     topics.update({torque_topic(s): WRENCH for s in torque_sources})
     return topics
 
@@ -67,7 +77,7 @@ class MessageBuilder:
     publish or serialize them before the next call.
     """
 
-    def __init__(self, types, donor_index, receiver_index, torque_sources):
+    def __init__(self, types, donor_index, receiver_index, torque_sources, slosh_labels=()):
         self.t = types
         self.donor = donor_index
         self.receiver = receiver_index
@@ -81,12 +91,10 @@ class MessageBuilder:
             header=self._header('stack'), inertia=t['geometry_msgs/msg/Inertia'](
                 m=0.0, com=self._vector(), ixx=0.0, ixy=0.0, ixz=0.0, iyy=0.0, iyz=0.0,
                 izz=0.0))
-        n = len(TRANSFER_LABELS)
-        dimension = t['std_msgs/msg/MultiArrayDimension']
-        dim = dimension(label=','.join(TRANSFER_LABELS), size=n, stride=n)
-        self.transfer = t[TYPES[TRANSFER]](
-            layout=t['std_msgs/msg/MultiArrayLayout'](dim=[dim], data_offset=0),
-            data=np.zeros(len(TRANSFER_LABELS)))
+        self.transfer = self._labelled(TRANSFER_LABELS)
+        self.momentum = self._stamped_vector('eci')
+        self.energy = self._labelled(ENERGY_LABELS)
+        self.slosh = self._labelled(slosh_labels) if slosh_labels else None
         self.wrenches = {s: t[WRENCH](header=self._header('stack_com'),
                                       wrench=t['geometry_msgs/msg/Wrench'](
                                           force=self._vector(), torque=self._vector()))
@@ -109,6 +117,15 @@ class MessageBuilder:
     def _quaternion(self, q):
         w, x, y, z = (float(c) for c in q)
         return self.t['geometry_msgs/msg/Quaternion'](x=x, y=y, z=z, w=w)
+
+    def _labelled(self, labels):
+        """Float64MultiArray of one dimension whose label names every entry."""
+        t = self.t
+        n = len(labels)
+        dim = t['std_msgs/msg/MultiArrayDimension'](label=','.join(labels), size=n, stride=n)
+        return t['std_msgs/msg/Float64MultiArray'](
+            layout=t['std_msgs/msg/MultiArrayLayout'](dim=[dim], data_offset=0),
+            data=np.zeros(n))
 
     def _stamped_vector(self, frame):
         vector_stamped = self.t['geometry_msgs/msg/Vector3Stamped']
@@ -172,6 +189,13 @@ class MessageBuilder:
         _set(self.odometry.pose.pose.position, sample.position)
         _set(self.odometry.twist.twist.linear, rotate_to_body(q, sample.velocity))
         out.append((ODOMETRY, self.odometry))
+        _set(self.momentum.vector, sample.angular_momentum)
+        self.energy.data = np.array([sample.kinetic_energy, sample.rotational_energy,
+                                     sample.potential_energy], dtype=np.float64)
+        out += [(ANGULAR_MOMENTUM, self.momentum), (ENERGY, self.energy)]
+        if self.slosh is not None:
+            self.slosh.data = np.array(sample.slosh, dtype=np.float64)
+            out.append((SLOSH, self.slosh))
         return out
 
     def _fill_inertia(self, sample):
@@ -218,6 +242,11 @@ def message_columns(tr, donor, receiver):
                            **_xyzw('pose.pose.orientation', q),
                            **xyz_fields('twist.twist.linear', rotate_to_body_many(q, tr.velocity)),
                            **xyz_fields('twist.twist.angular', tr.omega)}))
+    out.append((ANGULAR_MOMENTUM, {**stamp, **xyz_fields('vector', tr.angular_momentum)}))
+    out.append((ENERGY, {f'data[{i}]': v for i, v in enumerate(
+        (tr.kinetic_energy, tr.rotational_energy, tr.potential_energy))}))
+    if tr.slosh_labels:
+        out.append((SLOSH, {f'data[{i}]': tr.slosh[:, i] for i in range(len(tr.slosh_labels))}))
     return out
 
 

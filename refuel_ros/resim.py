@@ -73,10 +73,11 @@ def resimulate(path):
     tr = scenario.transfer
     sources = tuple(sim.sample().torques)
     builder = MessageBuilder(msgtypes.message_classes(), scenario.tank_index(tr.source),
-                             scenario.tank_index(tr.target), sources)
+                             scenario.tank_index(tr.target), sources, sim.slosh_labels)
     recorded = {}
     inputs = []
-    suffixes = list(output_topics(sources)) + [CONTROL_TORQUE, FLOW_RATE_CMD]
+    suffixes = list(output_topics(sources, bool(sim.slosh_labels)))
+    suffixes += [CONTROL_TORQUE, FLOW_RATE_CMD]
     for topic, t_ns, message in bag.messages():
         name = _relative(topic, suffixes)
         if name in (CONTROL_TORQUE, FLOW_RATE_CMD):

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .dynamics.rotation import euler321_to_matrix, quat_to_matrix
 from .dynamics.stack import mass_model, transfer_bounds
 from .errors import ScenarioError, clip
 from .resources import config_path
@@ -37,6 +38,7 @@ RATE_MAX = 20.0  # rad/s per axis of the initial angular velocity (about 190 rpm
 FLOW_MAX = 1e4  # kg/s (a Saturn V F-1 engine burned 2.6e3 kg/s)
 THRUST_MAX = 1e7  # N
 TIME_MAX = 1e9  # s, thruster schedule times (31 years)
+DIPOLE_MAX = 1e6  # A·m² (spacecraft carry 1 to 1e3; magnetorquers of large ones 1e4)
 AREA_PER_MASS_MAX = 1e3  # m²/kg of a body's largest face (solar sails flown: 3 to 15 m²/kg)
 # Loading: a scenario is a small hand-written file.
 FILE_MAX_BYTES = 256 << 10  # the mission files are 3 kB; PyYAML parses about 100 kB/s
@@ -61,9 +63,29 @@ class Shape:
 
 
 @dataclass(frozen=True)
+class Panel:
+    """A flat appendage (solar array, antenna): sides a along ``axis`` and b across it (m),
+    centroid (m, stack), unit normal of its front face and unit axis (stack axes), mass (kg)
+    and optical fractions of both faces."""
+
+    name: str
+    size: tuple
+    position: tuple
+    normal: tuple
+    axis: tuple
+    mass: float
+    specular: float = 0.05
+    diffuse: float = 0.2
+
+
+@dataclass(frozen=True)
 class Body:
     """A dry structure: mass (kg) without tank propellant, centroid position (m, stack), and
-    the optical fractions of its surface (specular, diffuse; the rest is absorbed)."""
+    the optical fractions of its surface (specular, diffuse; the rest is absorbed).
+
+    inertia: measured central inertia (ixx, iyy, izz, ixy, ixz, iyz) kg·m², stack axes, which
+    replaces the shape's; orientation: rows of the rotation shape axes -> stack axes; panels:
+    appendages, each its own mass and plates."""
 
     name: str
     mass: float
@@ -71,6 +93,21 @@ class Body:
     position: tuple
     specular: float = 0.1
     diffuse: float = 0.5
+    inertia: tuple = None
+    orientation: tuple = None
+    panels: tuple = ()
+
+
+@dataclass(frozen=True)
+class SloshSpec:
+    """A tank's equivalent spring-mass-damper: fraction of its fuel that sloshes, natural
+    frequency (Hz), damping ratio and the unit axes (stack) it moves along, with their labels."""
+
+    mass_fraction: float
+    frequency_hz: float
+    damping_ratio: float
+    axes: tuple
+    labels: tuple
 
 
 @dataclass(frozen=True)
@@ -85,11 +122,14 @@ class Tank:
     fuel: float
     model: str
     radius: float = 0.0
+    slosh: SloshSpec = None
 
 
 @dataclass(frozen=True)
 class Transfer:
-    """Flow from tank ``source`` to ``target``: initial rate and limits (kg/s), amount (kg)."""
+    """Flow from tank ``source`` to ``target``: initial rate and limits (kg/s), amount (kg);
+    the line's waypoints between the tank centroids (m, stack), the propellant that always
+    fills it (kg) and the time (s) over which ṁ ramps to a new command."""
 
     source: str
     target: str
@@ -97,6 +137,9 @@ class Transfer:
     max_rate: float
     min_rate: float = 0.0
     amount: float = math.inf
+    line: tuple = ()
+    line_mass: float = 0.0
+    ramp_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -149,11 +192,14 @@ class Environment:
     drag_cd_model: str = 'constant'
     srp: bool = False
     plume: bool = False
+    shadow: str = 'cylindrical'
+    magnetic_dipole: tuple = None  # A·m², stack axes
 
     def enabled(self):
         """Names of the disturbance sources switched on."""
         flags = {'gravity_gradient': self.gravity_gradient, 'drag': self.drag,
-                 'srp': self.srp, 'plume': self.plume}
+                 'srp': self.srp, 'plume': self.plume,
+                 'magnetic': self.magnetic_dipole is not None}
         return tuple(name for name, on in flags.items() if on)
 
 
@@ -325,15 +371,98 @@ def _bodies(top):
         shape = _shape(sec.section('shape'))
         position = sec.vector('position')
         specular, diffuse = _optical(sec.section('optical', {}))
+        inertia = _inertia(sec) if 'inertia' in sec.data else sec.raw('inertia', None)
+        orientation = _orientation(sec.section('orientation', None))
+        panels = tuple(_panel(p) for p in sec.items('panels')) if 'panels' in sec.data else ()
+        sec.raw('panels', None)
         if _largest_face(shape) > AREA_PER_MASS_MAX * mass:
             sec.fail(f'{_largest_face(shape):.3g} m² of face for {mass:g} kg is '
                      f'{_largest_face(shape) / mass:.3g} m²/kg; at most {AREA_PER_MASS_MAX:g} '
                      'm²/kg (lighter than any sail: drag and radiation would tear it away)',
                      'mass')
         sec.done()
-        body = Body(name, mass, shape, position, specular, diffuse)
+        body = Body(name, mass, shape, position, specular, diffuse, inertia, orientation,
+                    panels)
         bodies.append(body)
     return tuple(bodies)
+
+
+def _inertia(sec):
+    """[ixx, iyy, izz, ixy, ixz, iyz] kg·m²: a physical central inertia (positive definite,
+    principal moments obeying the triangle inequality)."""
+    value = sec.raw('inertia')
+    if not isinstance(value, list) or len(value) != 6:
+        sec.fail(f'must be [ixx, iyy, izz, ixy, ixz, iyz] in kg·m², got {_show(value)}',
+                 'inertia')
+    inner = _Section(dict(enumerate(value)), sec.where('inertia'), sec.source)
+    six = tuple(inner.number(i, low=-MASS_RANGE[1] * LENGTH_MAX ** 2,
+                             high=MASS_RANGE[1] * LENGTH_MAX ** 2, unit='kg·m²')
+                for i in range(6))
+    xx, yy, zz, xy, xz, yz = six
+    moments = np.linalg.eigvalsh(np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]))
+    scale = max(abs(moments).max(), 1e-300)
+    if moments[0] <= 1e-12 * scale or moments[2] > moments[0] + moments[1] + 1e-9 * scale:
+        sec.fail(f'principal moments {[float(f"{m:.6g}") for m in moments]} kg·m² are not a '
+                 'rigid body\'s (each must be positive and at most the sum of the other two)',
+                 'inertia')
+    return six
+
+
+def _orientation(sec):
+    """Rotation shape axes -> stack axes from euler_321_deg (roll, pitch, yaw) or
+    quaternion_wxyz; None when absent."""
+    if sec is None:
+        return None
+    if ('euler_321_deg' in sec.data) == ('quaternion_wxyz' in sec.data):
+        sec.fail('give exactly one of euler_321_deg: [roll, pitch, yaw] or quaternion_wxyz: '
+                 '[w, x, y, z]')
+    if 'euler_321_deg' in sec.data:
+        angles = sec.vector('euler_321_deg', unit='deg', high=360.0)
+        rows = euler321_to_matrix(*(math.radians(a) for a in angles))
+    else:
+        value = sec.raw('quaternion_wxyz')
+        if not isinstance(value, list) or len(value) != 4:
+            sec.fail(f'must be [w, x, y, z], got {_show(value)}', 'quaternion_wxyz')
+        inner = _Section(dict(enumerate(value)), sec.where('quaternion_wxyz'), sec.source)
+        q = np.array([inner.number(i, low=-1e3, high=1e3) for i in range(4)])
+        if np.linalg.norm(q) < 1e-9:
+            sec.fail('must not be zero', 'quaternion_wxyz')
+        rows = quat_to_matrix(q / np.linalg.norm(q))
+    sec.done()
+    return tuple(tuple(float(c) for c in row) for row in np.asarray(rows))
+
+
+def _unit_vector(sec, key, default=_REQUIRED):
+    v = sec.vector(key, default, unit='direction', high=1e3)
+    length = math.sqrt(sum(c * c for c in v))
+    if length < 1e-9:
+        sec.fail('must not be zero', key)
+    return tuple(c / length for c in v)
+
+
+def _panel(sec):
+    name = sec.name('name')
+    size = sec.raw('size')
+    if not isinstance(size, list) or len(size) != 2:
+        sec.fail(f'must be [a, b] in m, got {_show(size)}', 'size')
+    inner = _Section(dict(enumerate(size)), sec.where('size'), sec.source)
+    size = tuple(inner.number(i, low=SIZE_MIN, high=LENGTH_MAX, unit='m') for i in range(2))
+    normal = _unit_vector(sec, 'normal')
+    axis = sec.vector('axis', None, unit='direction', high=1e3)
+    if axis is None:  # any in-plane direction: the stack axis least aligned with the normal
+        axis = tuple(float(i == int(np.argmin(np.abs(normal)))) for i in range(3))
+    axis = np.array(axis) - np.dot(axis, normal) * np.array(normal)
+    if np.linalg.norm(axis) < 1e-6:
+        sec.fail('must not be parallel to the normal', 'axis')
+    mass = sec.number('mass', low=MASS_RANGE[0], high=MASS_RANGE[1], unit='kg')
+    if size[0] * size[1] > AREA_PER_MASS_MAX * mass:
+        sec.fail(f'{size[0] * size[1]:.3g} m² for {mass:g} kg is more than '
+                 f'{AREA_PER_MASS_MAX:g} m²/kg', 'mass')
+    specular, diffuse = _optical(sec.section('optical', {'specular': 0.05, 'diffuse': 0.2}))
+    panel = Panel(name, size, sec.vector('position'), normal,
+                  tuple((axis / np.linalg.norm(axis)).tolist()), mass, specular, diffuse)
+    sec.done()
+    return panel
 
 
 def _largest_face(shape):
@@ -383,9 +512,41 @@ def _tanks(top, bodies):
         fuel = sec.number('fuel', low=0.0, high=MASS_RANGE[1], unit='kg')
         if fuel > capacity:
             sec.fail(f'fuel {fuel:g} kg exceeds the capacity {capacity:g} kg', 'fuel')
+        slosh = _slosh(sec.section('slosh', None))
         sec.done()
-        tanks.append(Tank(name, body, position, capacity, fuel, model, radius))
+        tanks.append(Tank(name, body, position, capacity, fuel, model, radius, slosh))
     return tuple(tanks)
+
+
+SLOSH_FREQUENCY_MAX = 100.0  # Hz: a fixed step must resolve it (rate_hz well above it)
+
+
+def _slosh(sec):
+    """tanks[].slosh: {mass_fraction, frequency_hz, damping_ratio, axes}."""
+    if sec is None:
+        return None
+    fraction = sec.number('mass_fraction', low=0.0, low_open=True, high=0.999)
+    frequency = sec.number('frequency_hz', low=0.0, low_open=True, high=SLOSH_FREQUENCY_MAX,
+                           unit='Hz')
+    zeta = sec.number('damping_ratio', 0.0, low=0.0, high=10.0)
+    axes_raw = sec.raw('axes', ['y', 'z'])
+    if not isinstance(axes_raw, list) or not 1 <= len(axes_raw) <= 3:
+        sec.fail(f'must be a list of 1 to 3 axes (x, y, z or a unit vector), got '
+                 f'{_show(axes_raw)}', 'axes')
+    axes, labels = [], []
+    inner = _Section(dict(enumerate(axes_raw)), sec.where('axes'), sec.source)
+    for i, a in enumerate(axes_raw):
+        if isinstance(a, str) and a in AXES:
+            axes.append(tuple(float(j == AXES[a]) for j in range(3)))
+            labels.append(a)
+        else:
+            axes.append(_unit_vector(inner, i))
+            labels.append(f'axis{i}')
+    gram = np.array(axes) @ np.array(axes).T
+    if np.abs(gram - np.eye(len(axes))).max() > 1e-6:
+        sec.fail('the axes must be mutually perpendicular', 'axes')
+    sec.done()
+    return SloshSpec(fraction, frequency, zeta, tuple(axes), tuple(labels))
 
 
 def _transfer(top, tanks):
@@ -404,8 +565,16 @@ def _transfer(top, tanks):
     rate = sec.number('rate', low=min_rate, high=max_rate, unit='kg/s')
     amount = sec.number('amount', math.inf, low=0.0, low_open=True, high=MASS_RANGE[1],
                         unit='kg')
+    line = sec.raw('line', [])
+    if not isinstance(line, list) or len(line) > ITEMS_MAX:
+        sec.fail(f'must be a list of at most {ITEMS_MAX} waypoints [x, y, z] (m, stack), got '
+                 f'{_show(line)}', 'line')
+    points = _Section(dict(enumerate(line)), sec.where('line'), sec.source)
+    line = tuple(points.vector(i) for i in range(len(line)))
+    line_mass = sec.number('line_mass', 0.0, low=0.0, high=MASS_RANGE[1], unit='kg')
+    ramp_s = sec.number('ramp_s', 0.0, low=0.0, high=TIME_MAX, unit='s')
     sec.done()
-    return Transfer(source, target, rate, max_rate, min_rate, amount)
+    return Transfer(source, target, rate, max_rate, min_rate, amount, line, line_mass, ramp_s)
 
 
 def _orbit(top):
@@ -475,8 +644,22 @@ def _environment(top, orbit):
         drag = True
     elif not isinstance(drag, bool):
         sec.fail(f'must be true, false or {{cd: <number>}}, got {_show(drag)}', 'drag')
-    env = Environment(sec.flag('gravity_gradient'), drag, cd, cd_model, sec.flag('srp'),
-                      sec.flag('plume'))
+    srp, shadow = sec.raw('srp', False), 'cylindrical'
+    if isinstance(srp, dict):
+        inner = _Section(srp, sec.where('srp'), sec.source)
+        shadow = inner.string('shadow', 'cylindrical', choices=('cylindrical', 'conical'))
+        inner.done()
+        srp = True
+    elif not isinstance(srp, bool):
+        sec.fail(f'must be true, false or {{shadow: cylindrical|conical}}, got {_show(srp)}',
+                 'srp')
+    magnetic = sec.section('magnetic', None)
+    dipole = None
+    if magnetic is not None:
+        dipole = magnetic.vector('dipole', unit='A·m², stack axes', high=DIPOLE_MAX)
+        magnetic.done()
+    env = Environment(sec.flag('gravity_gradient'), drag, cd, cd_model, srp,
+                      sec.flag('plume'), shadow, dipole)
     sec.done()
     if env.enabled() and orbit is None:
         top.fail(f'environment torques ({", ".join(env.enabled())}) need an orbit block; '

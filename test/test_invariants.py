@@ -14,9 +14,11 @@ RTOL, ATOL = 1e-11, 1e-13  # PHYSICS.md §2 integrator settings
 
 
 def _general_stack(rate=0.5):
-    """Off-axis third body, so I_C has products of inertia and ω has all components."""
-    arm = {'name': 'arm', 'mass': 60.0, 'shape': {'type': 'box', 'size': [0.4, 0.6, 0.2]},
-           'position': [0.3, 0.8, -0.5]}
+    """A turned third body on the tank axis: I_C has products of inertia and ω all
+    components, while the COM stays on the line, so h_rel = 0 and Eq. 3 holds exactly (the
+    off-axis cases are test_line_momentum.py's)."""
+    arm = {'name': 'arm', 'mass': 200.0, 'shape': {'type': 'box', 'size': [0.4, 1.6, 0.2]},
+           'position': [0.3, 0.0, 0.0], 'orientation': {'euler_321_deg': [10.0, 20.0, 30.0]}}
     return two_tank(rate=rate, amount=200.0, omega=(0.02, -0.01, 0.015), extra_bodies=[arm],
                     euler_deg=(10.0, -20.0, 30.0))
 

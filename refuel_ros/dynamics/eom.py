@@ -55,6 +55,14 @@ def rates(state, inertia, inertia_dot, inertia_inv, torque):
     )
 
 
+def quaternion_rate(q, w):
+    """q̇ = ½ q ⊗ (0, ω) for q scalar first and ω (rad/s, stack axes)."""
+    q0, q1, q2, q3 = q
+    wx, wy, wz = w
+    return (-0.5 * (q1 * wx + q2 * wy + q3 * wz), 0.5 * (q0 * wx + q2 * wz - q3 * wy),
+            0.5 * (q0 * wy + q3 * wx - q1 * wz), 0.5 * (q0 * wz + q1 * wy - q2 * wx))
+
+
 class InertiaPolynomial:
     """I_C(x), İ_C(x, ẋ) and I_C⁻¹(x) as 6-tuples from TransferInertia coefficients."""
 

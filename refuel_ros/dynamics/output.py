@@ -19,18 +19,26 @@ torques           {source: N·m} about the COM, stack axes; ``mass_flow`` = −�
                   as applied, the enabled environment sources (gravity_gradient, drag, srp,
                   plume), and ``total`` the sum of all of them
 forces            {source: N} in stack axes, same sources (zero for mass_flow and control)
-angular_momentum  N·m·s, H_C = R_NB I_C ω in eci
+angular_momentum  N·m·s, the whole system's H about its COM in eci: R_NB (I_C ω + Σ h_e), the
+                  rigid part plus the line propellant and the slosh masses (effectors.py)
 rotational_energy J, ½ ωᵀ I_C ω
+kinetic_energy    J, kinetic energy about the COM of the rigid stack and the slosh masses
+                  (exact at ṁ = 0; the flowing propellant's own motion is not counted)
+potential_energy  J, ½ Σ k σ² of the slosh springs
+line_momentum     N·m·s, h_rel of the propellant flowing through the line, stack axes
+slosh             slosh displacements (m) then rates (m/s), named by ``slosh_labels``
 position          m, COM in eci (zeros without an orbit)
 velocity          m/s, COM in eci (zeros without an orbit)
-in_shadow         1.0 inside Earth's shadow (cylindrical), else 0.0 (always 0 without SRP)
+in_shadow         fraction of the Sun hidden by the Earth: 0 or 1 with the cylindrical shadow,
+                  between in the conical model's penumbra (always 0 without SRP)
 """
 from dataclasses import dataclass
 
 import numpy as np
 
 _ARRAYS = ('t', 'quaternion', 'omega', 'euler_321', 'mass', 'com', 'inertia', 'fuel',
-           'flow_rate', 'transferred', 'angular_momentum', 'rotational_energy', 'position',
+           'flow_rate', 'transferred', 'angular_momentum', 'rotational_energy',
+           'kinetic_energy', 'potential_energy', 'line_momentum', 'slosh', 'position',
            'velocity', 'in_shadow')
 _MAPS = ('torques', 'forces')
 
@@ -53,11 +61,16 @@ class Sample:
     forces: dict
     angular_momentum: tuple
     rotational_energy: float
+    kinetic_energy: float
+    potential_energy: float
+    line_momentum: tuple
+    slosh: tuple
     position: tuple
     velocity: tuple
     in_shadow: float
     tank_names: tuple
     euler_frame: str
+    slosh_labels: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -79,11 +92,16 @@ class Trajectory:
     forces: dict
     angular_momentum: np.ndarray
     rotational_energy: np.ndarray
+    kinetic_energy: np.ndarray
+    potential_energy: np.ndarray
+    line_momentum: np.ndarray
+    slosh: np.ndarray
     position: np.ndarray
     velocity: np.ndarray
     in_shadow: np.ndarray
     tank_names: tuple
     euler_frame: str
+    slosh_labels: tuple = ()
 
     def __len__(self):
         return len(self.t)
@@ -97,14 +115,17 @@ class Trajectory:
         for name in _MAPS:
             values[name] = {k: np.array([getattr(s, name)[k] for s in samples], dtype=float)
                             for k in getattr(first, name)}
-        return cls(tank_names=first.tank_names, euler_frame=first.euler_frame, **values)
+        values['slosh'] = values['slosh'].reshape(len(samples), -1)
+        return cls(tank_names=first.tank_names, euler_frame=first.euler_frame,
+                   slosh_labels=first.slosh_labels, **values)
 
     def sample(self, i):
         """Sample i (what a node publishes for one step)."""
         values = {name: _plain(getattr(self, name)[i]) for name in _ARRAYS}
         for name in _MAPS:
             values[name] = {k: tuple(v[i].tolist()) for k, v in getattr(self, name).items()}
-        return Sample(tank_names=self.tank_names, euler_frame=self.euler_frame, **values)
+        return Sample(tank_names=self.tank_names, euler_frame=self.euler_frame,
+                      slosh_labels=self.slosh_labels, **values)
 
     def rows(self, start, stop=None):
         """Samples start..stop-1 as a Trajectory."""
@@ -115,7 +136,8 @@ class Trajectory:
         values = {name: getattr(self, name)[indices] for name in _ARRAYS}
         for name in _MAPS:
             values[name] = {k: v[indices] for k, v in getattr(self, name).items()}
-        return Trajectory(tank_names=self.tank_names, euler_frame=self.euler_frame, **values)
+        return Trajectory(tank_names=self.tank_names, euler_frame=self.euler_frame,
+                          slosh_labels=self.slosh_labels, **values)
 
     @classmethod
     def concatenate(cls, parts):
@@ -125,7 +147,8 @@ class Trajectory:
         for name in _MAPS:
             values[name] = {k: np.concatenate([getattr(p, name)[k] for p in parts])
                             for k in getattr(first, name)}
-        return cls(tank_names=first.tank_names, euler_frame=first.euler_frame, **values)
+        return cls(tank_names=first.tank_names, euler_frame=first.euler_frame,
+                   slosh_labels=first.slosh_labels, **values)
 
 
 def _plain(value):

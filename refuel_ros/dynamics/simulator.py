@@ -23,19 +23,24 @@ from ..environment.model import Environment
 from ..environment.orbit import (
     R_EARTH, elements_to_state, gravity, lvlh_rows, lvlh_to_eci)
 from ..errors import InputError, SimulationError
-from .eom import InertiaPolynomial, rates, rk4_step
+from .effectors import Coupling, Instant, Slosh, TransferLine, cross
+from .eom import InertiaPolynomial, quaternion_rate, rates, rk4_step
 from .mass import TransferInertia
 from .output import Sample, Trajectory
 from .rotation import (
     euler321_of_rows, euler321_to_matrix, matrix_to_quat, quat_rows, times_vector,
     transpose_times)
-from .stack import FlowLimits, mass_model
+from .stack import FlowLimits, mass_model, slosh_labels, slosh_masses, transfer_path
 
 ZERO = (0.0, 0.0, 0.0)
 # Beyond these the state is no spacecraft's: the run stops with a SimulationError rather than
 # integrate into overflow (or, adaptively, shrink its step for ever).
 OMEGA_LIMIT = 1e3  # rad/s, any axis (about 10 000 rpm)
 ORBIT_RADIUS_MAX = 1e9  # m (the Moon is at 3.8e8)
+SLOSH_LIMIT = 1e3  # m: a slosh mass this far from its tank has left the model
+# DOP853 defaults: one advance over a full transfer keeps the torque-free H drift below 1e-10
+# relative however the run is chunked (3e-11 measured over every mission case; 1e-10 gave 4e-10).
+RTOL, ATOL = 1e-11, 1e-14
 ARITHMETIC = (ZeroDivisionError, OverflowError, ValueError)  # from math on absurd values
 
 
@@ -69,10 +74,28 @@ class Simulator:
         props = self.model.properties(fuel0)
         self.total_mass = float(props.mass)
         self._com0 = tuple(props.com.tolist())
-        self._com_shift = tuple(((self.model.tank_position[receiver]
-                                  - self.model.tank_position[donor]) / props.mass).tolist())
+        self._shift = (self.model.tank_position[receiver]
+                       - self.model.tank_position[donor]) / props.mass
+        self._com_shift = tuple(self._shift.tolist())
+        self.ramp_s = scenario.transfer.ramp_s
+        self.line, self.slosh = self._effectors(scenario, fuel0, direction, (donor, receiver))
+        self._coupling = Coupling(e for e in (self.slosh, self.line) if e is not None)
+        self._fast = self.line is None and self.slosh is None
+        self._orbit_size = 6 if scenario.orbit else 0
+        self._eff = 8 + self._orbit_size  # effector states start here
+        self.slosh_labels = slosh_labels(scenario) if self.slosh else ()
         self._breaks = sorted({t for th in scenario.thrusters for w in th.schedule for t in w})
         self.reset()
+
+    def _effectors(self, scenario, fuel0, direction, flowing):
+        """The line (None when h_rel ≡ 0: collinear, the thesis's case) and the slosh masses."""
+        line = TransferLine(transfer_path(scenario))
+        if not (any(line.lever(self._com0)) or any(cross(self._com_shift, line.span))):
+            line = None  # exactly zero at every fill: keep the thesis's equations bit for bit
+        masses = slosh_masses(scenario)
+        slosh = Slosh(masses, fuel0, direction, self.model.tank_position,
+                      self.model.tank_unit_inertia, flowing, self._shift) if masses else None
+        return line, slosh
 
     # ----------------------------------------------------------------------------- state
 
@@ -94,11 +117,18 @@ class Simulator:
                 omega = omega + r_nb.T @ r_nl @ np.array([0.0, -h / np.dot(r, r), 0.0])
             orbit_state = r + v
         self.t = 0.0
+        self._clock = (0.0, None, 0)  # fixed steps: t = base + k·dt, not a running sum
+        effector_state = self.slosh.initial_state() if self.slosh else ()
         self._state = tuple(matrix_to_quat(r_nb).tolist()) + tuple(omega.tolist()) + (0.0,) \
-            + orbit_state
-        self.flow_command = self.scenario.transfer.rate
+            + orbit_state + effector_state
+        rate = self.scenario.transfer.rate
+        # With a ramp the valve opens at t = 0; without one the flow already runs.
+        self._ramp = (0.0, 0.0 if self.ramp_s > 0.0 else rate, rate)
+        self.flow_command = rate
         self.control_torque = ZERO
         self.events = []  # (t, reason) each time the flow stopped at a limit
+        self.shadow_events = []  # (t, 'umbra entry' ...) located by adaptive runs
+        self._side = {}  # shadow boundary -> +1 on the sunlit side, -1 beyond it
 
     @property
     def quaternion(self):
@@ -122,13 +152,18 @@ class Simulator:
 
     @property
     def flow_rate(self):
-        """Flow (kg/s) that runs now: the clamped command, or 0 at a reached limit."""
-        return self.limits.applied(self.flow_command, self.transferred)
+        """Flow (kg/s) that runs now: the clamped (ramped) command, or 0 at a reached limit."""
+        return self._segment(self.t, self.transferred)[0]
 
     @property
     def flow_stop_reason(self):
         """Why the commanded flow cannot run ('donor empty', ...), or None."""
         return self.limits.bound_reached(self.flow_command, self.transferred)
+
+    @property
+    def slosh_state(self):
+        """Slosh displacements (m) then rates (m/s), in the order of ``slosh_labels``."""
+        return np.array(self._state[self._eff:])
 
     def set_state(self, quaternion=None, omega=None, transferred=None):
         """Overwrite parts of the state: q_{eci<-stack} (4,), ω (3,) rad/s, x (kg)."""
@@ -147,21 +182,76 @@ class Simulator:
     # ----------------------------------------------------------------------------- inputs
 
     def set_flow_rate(self, rate):
-        """Command a flow (kg/s); returns the clamped command. Non-finite raises InputError."""
+        """Command a flow (kg/s); returns the clamped command. Non-finite raises InputError.
+
+        With ``transfer.ramp_s`` the applied flow moves linearly to it over ramp_s seconds;
+        without, it steps, and the line's momentum jump is applied as an impulse."""
         rate = float(rate)
         if not math.isfinite(rate):
             raise InputError(f'flow rate must be finite, got {rate}')
-        self.flow_command = self.limits.clamp(rate)
+        before = self.flow_rate
+        self._ramp = (self.t, self._raw(self.t), self.limits.clamp(rate))
+        self.flow_command = self._ramp[2]
+        self._jump(self.flow_rate - before)
         return self.flow_command
 
     def set_control_torque(self, torque):
         """Control torque (3,) N·m about the COM in stack axes, held until replaced."""
         self.control_torque = _finite_vector(torque, 'control torque')
 
+    # ----------------------------------------------------------------------------- the flow
+
+    def _raw(self, t):
+        """The (ramped) command at t, before the tank limits."""
+        t0, r0, r1 = self._ramp
+        if self.ramp_s <= 0.0 or t >= t0 + self.ramp_s:
+            return r1
+        return r0 + (r1 - r0) * (t - t0) / self.ramp_s
+
+    def _segment(self, t, x):
+        """(ṁ at t, m̈, end of this constant-m̈ piece) with the tank limits applied."""
+        t0, r0, r1 = self._ramp
+        raw, slope, end = r1, 0.0, math.inf
+        if self.ramp_s > 0.0 and t < t0 + self.ramp_s and r0 != r1:
+            raw, slope, end = self._raw(t), (r1 - r0) / self.ramp_s, t0 + self.ramp_s
+        up = raw > 0.0 or (raw == 0.0 and slope > 0.0)
+        down = raw < 0.0 or (raw == 0.0 and slope < 0.0)
+        if (up and x >= self.limits.high) or (down and x <= self.limits.low):
+            if slope * raw < 0.0:  # ramping back through zero: free again then
+                end = min(end, t - raw / slope)
+            return 0.0, 0.0, end
+        return raw, slope, end
+
+    def _jump(self, change):
+        """Apply a step of change kg/s in ṁ as the impulse that keeps R(I_C ω + Σh) continuous
+        (effectors.Coupling.impulse); the attitude and the slosh positions do not move."""
+        if change == 0.0 or self._fast:
+            return
+        s = self._state
+        inst = self._instant(s, 0.0, 0.0)
+        self._coupling.adjust(inst, s[self._eff:])
+        terms = self._coupling.terms(inst, s[self._eff:])
+        d_omega, d_rates = self._coupling.impulse(inst, terms, change)
+        eff = list(s[self._eff:])
+        if self.slosh is not None:
+            n = self.slosh.n
+            eff[n:] = [a + b for a, b in zip(eff[n:], d_rates[0])]
+        self._state = s[:4] + tuple(a + b for a, b in zip(s[4:7], d_omega)) \
+            + s[7:self._eff] + tuple(eff)
+
     # ----------------------------------------------------------------------------- dynamics
 
     def _com(self, x):
         return tuple(c + x * s for c, s in zip(self._com0, self._com_shift))
+
+    def _instant(self, state, mdot, mddot):
+        """The hub (effectors.Instant) for state at flow mdot, mddot, before the effectors."""
+        x = state[7]
+        inertia, inertia_dot, _ = self._poly.at(x, mdot)
+        return Instant(x=x, mdot=mdot, mddot=mddot, omega=tuple(state[4:7]),
+                       mass=self.total_mass, com=self._com(x),
+                       com_rate=tuple(mdot * c for c in self._com_shift), com_accel=ZERO,
+                       com_accel_m=self._com_shift, inertia=inertia, inertia_rate=inertia_dot)
 
     def _derivative(self, t, state, xdot):
         """d/dt of the full state (with an orbit): attitude, x, then r and v in eci."""
@@ -180,46 +270,85 @@ class Simulator:
         return rates(state, inertia, inertia_dot, inverse, torque) + (xdot,) + tuple(v) + \
             tuple(a + f / self.total_mass for a, f in zip(accel, f_eci))
 
-    def _rk4(self, h, xdot):
-        """One RK4 step of h seconds at a constant flow xdot."""
-        if self.environment is None:
-            self._state = rk4_step(self._state, h, xdot, self.control_torque, self._poly)
+    def _coupled(self, t, state, mdot, mddot):
+        """d/dt of the state with effectors (or a ramp): the coupled rows of effectors.py."""
+        inst = self._instant(state, mdot, mddot)
+        y = state[self._eff:]
+        self._coupling.adjust(inst, y)
+        q = _unit(state[:4])
+        torque, orbit = self.control_torque, ()
+        if self.environment is not None:
+            r, v = state[8:11], state[11:14]
+            r_nb = quat_rows(q)
+            forces, torques, _ = self.environment.evaluate(t, r, v, r_nb, _rows(inst.inertia),
+                                                           inst.com)
+            force = ZERO
+            for name in torques:
+                torque = tuple(a + b for a, b in zip(torque, torques[name]))
+                force = tuple(a + b for a, b in zip(force, forces[name]))
+            inst.accel = tuple(f / self.total_mass for f in force)
+            f_eci = times_vector(r_nb, force)
+            orbit = tuple(v) + tuple(a + f / self.total_mass for a, f in zip(
+                gravity(r, j2=self.scenario.orbit.j2), f_eci))
+        terms = self._coupling.terms(inst, y)
+        w_dot, accelerations = self._coupling.accelerations(inst, terms, torque)
+        effector_rates = ()
+        for e, ye, a in zip(self._coupling.effectors, self._coupling.split(y), accelerations):
+            effector_rates += e.derivative(ye, a)
+        return quaternion_rate(q, state[4:7]) + w_dot + (mdot,) + orbit \
+            + effector_rates
+
+    def _rk4(self, h, seg):
+        """One RK4 step of h seconds on the flow piece seg = (t0, ṁ(t0), m̈)."""
+        t0, rate, slope = seg
+        if self._fast and slope == 0.0 and self.environment is None:
+            self._state = rk4_step(self._state, h, rate, self.control_torque, self._poly)
             return
         t, s = self.t, self._state
-        k1 = self._derivative(t, s, xdot)
-        k2 = self._derivative(t + 0.5 * h, _axpy(s, 0.5 * h, k1), xdot)
-        k3 = self._derivative(t + 0.5 * h, _axpy(s, 0.5 * h, k2), xdot)
-        k4 = self._derivative(t + h, _axpy(s, h, k3), xdot)
+
+        def f(ti, y):
+            mdot = rate + slope * (ti - t0)
+            if self._fast and slope == 0.0:
+                return self._derivative(ti, y, mdot)
+            return self._coupled(ti, y, mdot, slope)
+        k1 = f(t, s)
+        k2 = f(t + 0.5 * h, _axpy(s, 0.5 * h, k1))
+        k3 = f(t + 0.5 * h, _axpy(s, 0.5 * h, k2))
+        k4 = f(t + h, _axpy(s, h, k3))
         new = tuple(y + h / 6.0 * (a + 2.0 * (b + c) + d)
                     for y, a, b, c, d in zip(s, k1, k2, k3, k4))
-        self._state = _unit(new[:4]) + new[4:7] + (s[7] + h * xdot,) + new[8:]
+        x = s[7] + h * (rate + slope * (t - t0)) + 0.5 * slope * h * h
+        self._state = _unit(new[:4]) + new[4:7] + (x,) + new[8:]
 
     # ----------------------------------------------------------------------------- stepping
 
     def step(self, dt):
-        """Advance dt seconds with one RK4 step (split at a flow-limit event)."""
-        before = self.t, self._state
-        t_end = self.t + dt
-        remaining = dt
+        """Advance dt seconds with one RK4 step (split at flow-limit events and ramp ends).
+        Successive steps of one dt land exactly on base + k·dt."""
+        before = self.t, self._state, self._clock
+        base, step_dt, k = self._clock
+        if step_dt != dt:
+            base, step_dt, k = self.t, dt, 0
+        t_end = base + (k + 1) * dt
         try:
-            while remaining > 1e-12 * dt:
-                rate = self.flow_rate
-                t_hit = self.limits.time_to_bound(rate, self.transferred)
-                h = min(remaining, t_hit)
-                self._rk4(h, rate)
-                self.t += h
-                remaining -= h
+            while t_end - self.t > 1e-12 * dt:
+                rate, slope, seg_end = self._segment(self.t, self.transferred)
+                t_hit = self.limits.time_to_bound(rate, self.transferred, slope)
+                h = min(t_end - self.t, t_hit, seg_end - self.t)
+                self._rk4(h, (self.t, rate, slope))
+                self.t = t_end if h == t_end - self.t else self.t + h
                 if t_hit <= h:
-                    self._stop_at_bound(rate, t_end - remaining)
+                    self._stop_at_bound(rate + slope * h, self.t)
             self.t = t_end
+            self._clock = (base, step_dt, k + 1)
             problem = self._out_of_bounds(self._state)
-        except ARITHMETIC as exc:
+        except ARITHMETIC + (np.linalg.LinAlgError,) as exc:
             problem = f'{type(exc).__name__} ({exc})'
         if problem:
-            self.t, self._state = before  # keep the last good state
+            self.t, self._state, self._clock = before  # keep the last good state
             self._stop(problem, before[0])
 
-    def advance(self, duration, sample_period, rtol=1e-10, atol=1e-13):
+    def advance(self, duration, sample_period, rtol=RTOL, atol=ATOL):
         """Integrate adaptively (DOP853) for duration s and return the Trajectory sampled every
         sample_period s from the current time (both ends included)."""
         n = int(math.floor(duration / sample_period + 1e-9))
@@ -227,18 +356,21 @@ class Simulator:
         if times[-1] < self.t + duration - 1e-9:
             times = np.append(times, self.t + duration)
         samples = [], [], [], []
+        self._clock = (self.t, None, 0)
         while True:
-            rate = self.flow_rate
-            t_bound = self.t + self.limits.time_to_bound(rate, self.transferred)
+            rate, slope, ramp_end = self._segment(self.t, self.transferred)
+            t_bound = self.t + self.limits.time_to_bound(rate, self.transferred, slope)
             t_break = next((b for b in self._breaks if b > self.t), math.inf)
-            seg_end = min(times[-1], t_bound, t_break)
+            seg_end = min(times[-1], t_bound, t_break, ramp_end)
             last = seg_end >= times[-1]
             mask = (times >= self.t) & ((times <= seg_end) if last else (times < seg_end))
-            self._integrate(seg_end, rate, times[mask], rtol, atol, samples)
+            t0 = self.t
+            self._integrate(seg_end, (t0, rate, slope), times[mask], rtol, atol, samples)
             if t_bound <= seg_end:
-                self._stop_at_bound(rate, self.t)
+                self._stop_at_bound(rate + slope * (self.t - t0), self.t)
             if last:
                 break
+        self._clock = (self.t, None, 0)
         return self.trajectory(*samples)
 
     def run_fixed(self, duration, dt, sample_period):
@@ -258,32 +390,70 @@ class Simulator:
                 self._append(samples, self.t, self._state, self.flow_rate)
         return self.trajectory(*samples)
 
-    def _integrate(self, t_end, rate, t_eval, rtol, atol, samples):
-        """DOP853 from self.t to t_end at a constant flow; appends samples at t_eval."""
+    def _integrate(self, t_end, seg, t_eval, rtol, atol, samples):
+        """DOP853 from self.t to t_end on one flow piece; appends samples at t_eval. Shadow
+        boundaries are located as terminal events and the integration restarts there, so no
+        step straddles a switch of the SRP."""
+        t0, rate, slope = seg
+        pending = t_eval
         if t_end <= self.t:
-            for _ in t_eval:
-                self._append(samples, self.t, self._state, rate)
+            for _ in pending:
+                self._append(samples, self.t, self._state, rate + slope * (self.t - t0))
             return
-        grid = np.append(t_eval[t_eval < t_end], t_end)  # t_end last, requested or not
-        sol = solve_ivp(self._ivp_rhs, (self.t, t_end), np.array(self._state), method='DOP853',
-                        t_eval=grid, rtol=rtol, atol=atol, args=(rate,))
-        if not sol.success:
-            raise RuntimeError(f'integration failed at t = {self.t:g} s: {sol.message}')
-        for ti, y in zip(sol.t[:len(t_eval)], sol.y.T[:len(t_eval)]):
-            self._append(samples, ti, y, rate)
-        y_end = tuple(sol.y[:, -1].tolist())
-        self._state = _unit(y_end[:4]) + y_end[4:]
-        self.t = float(t_end)
-
-    def _ivp_rhs(self, t, y, rate):
-        state = tuple(y.tolist())
-        try:
-            if self.environment is not None:
-                out = self._derivative(t, state, rate)
+        while self.t < t_end:
+            events = self._events()
+            grid = np.append(pending[pending < t_end], t_end)  # t_end last, requested or not
+            sol = solve_ivp(self._ivp_rhs, (self.t, t_end), np.array(self._state),
+                            method='DOP853', t_eval=grid, rtol=rtol, atol=atol, args=(seg,),
+                            events=events or None)
+            if not sol.success:
+                raise RuntimeError(f'integration failed at t = {self.t:g} s: {sol.message}')
+            if sol.status == 1:  # a shadow boundary
+                which = next(i for i, te in enumerate(sol.t_events) if len(te))
+                stop, y_end = float(sol.t_events[which][0]), sol.y_events[which][0]
+                kind = events[which].kind
+                self._side[kind] = -self._side[kind]
+                self.shadow_events.append((stop, self.environment.shadow_name(
+                    kind, self._side[kind] > 0)))
+                done = np.count_nonzero(np.asarray(sol.t) < stop)
             else:
-                inertia, inertia_dot, inverse = self._poly.at(state[7], rate)
-                out = rates(state, inertia, inertia_dot, inverse, self.control_torque) + (rate,)
-        except ARITHMETIC as exc:
+                stop, y_end, done = t_end, sol.y[:, -1], len(pending)
+            for ti, y in zip(np.asarray(sol.t)[:done], np.asarray(sol.y).T[:done]):
+                self._append(samples, ti, y, rate + slope * (ti - t0))
+            pending = pending[done:]
+            y_end = tuple(y_end.tolist())
+            self._state = _unit(y_end[:4]) + y_end[4:]
+            self.t = stop
+
+    def _events(self):
+        """solve_ivp events for the shadow boundaries, each armed for its next crossing only
+        (a restart sits on the boundary it just crossed)."""
+        if self.environment is None or 'srp' not in self.environment.sources:
+            return []
+        out = []
+        for kind, g in self.environment.shadow_functions().items():
+            if kind not in self._side:
+                self._side[kind] = 1.0 if g(self.t, self._state[8:11]) >= 0.0 else -1.0
+
+            def event(t, y, seg, g=g):
+                return g(t, y[8:11])
+            event.terminal, event.direction, event.kind = True, -self._side[kind], kind
+            out.append(event)
+        return out
+
+    def _ivp_rhs(self, t, y, seg):
+        state = tuple(y.tolist())
+        t0, rate, slope = seg
+        mdot = rate + slope * (t - t0)
+        try:
+            if not self._fast or slope != 0.0:
+                out = self._coupled(t, state, mdot, slope)
+            elif self.environment is not None:
+                out = self._derivative(t, state, mdot)
+            else:
+                inertia, inertia_dot, inverse = self._poly.at(state[7], mdot)
+                out = rates(state, inertia, inertia_dot, inverse, self.control_torque) + (mdot,)
+        except ARITHMETIC + (np.linalg.LinAlgError,) as exc:
             self._stop(f'{type(exc).__name__} ({exc})', t)
         total = sum(out)
         problem = self._out_of_bounds(state) or (
@@ -297,19 +467,25 @@ class Simulator:
         ground or past ORBIT_RADIUS_MAX), or None. A few adds per step."""
         total = sum(state)
         if total - total != 0.0:  # NaN or inf somewhere (inf - inf is NaN)
-            names = ['q_w', 'q_x', 'q_y', 'q_z', 'omega_x', 'omega_y', 'omega_z', 'transferred',
-                     'r_x', 'r_y', 'r_z', 'v_x', 'v_y', 'v_z']
+            names = ['q_w', 'q_x', 'q_y', 'q_z', 'omega_x', 'omega_y', 'omega_z', 'transferred']
+            names += ['r_x', 'r_y', 'r_z', 'v_x', 'v_y', 'v_z'][:self._orbit_size]
+            names += ['slosh ' + label for label in self.slosh_labels]
             bad = [n for n, v in zip(names, state) if not math.isfinite(v)]
             return f'{", ".join(bad[:3])} not finite'
         w = max(abs(state[4]), abs(state[5]), abs(state[6]))
         if w > OMEGA_LIMIT:
             return f'angular rate {w:.3g} rad/s beyond {OMEGA_LIMIT:g} rad/s'
-        if len(state) > 8:
+        if self._orbit_size:
             r = math.sqrt(state[8] ** 2 + state[9] ** 2 + state[10] ** 2)
             if r < R_EARTH:
                 return f'the orbit reached the ground (|r| = {r / 1e3:.1f} km)'
             if r > ORBIT_RADIUS_MAX:
                 return f'the orbit left for deep space (|r| = {r:.3g} m)'
+        if self.slosh is not None:
+            n = self.slosh.n
+            far = max(abs(c) for c in state[self._eff:self._eff + n])
+            if far > SLOSH_LIMIT:
+                return f'a slosh mass moved {far:.3g} m from its tank centroid'
         return None
 
     def _stop(self, problem, t):
@@ -323,10 +499,12 @@ class Simulator:
             store.append(value)
 
     def _stop_at_bound(self, rate, t):
-        """The flow just reached its limit: set x exactly to it and log the event."""
+        """The flow just reached its limit: set x exactly to it, stop the flow (an impulse
+        with an off-axis line) and log the event."""
         bound = self.limits.high if rate > 0.0 else self.limits.low
         self._state = self._state[:7] + (bound,) + self._state[8:]
-        self.events.append((t, self.flow_stop_reason))
+        self._jump(-rate)
+        self.events.append((t, self.flow_stop_reason or self.limits.reason(rate)))
 
     # ----------------------------------------------------------------------------- outputs
 
@@ -335,7 +513,7 @@ class Simulator:
         return self._sample(self.t, self._state, self.flow_rate, self.control_torque)
 
     def trajectory(self, t, states, flows, controls):
-        """Trajectory of sampled times (N,), states (N, 8|14), applied flows (N,), torques."""
+        """Trajectory of sampled times (N,), states, applied flows (N,), torques."""
         return Trajectory.from_samples([
             self._sample(float(ti), tuple(float(c) for c in y), float(r), tuple(u))
             for ti, y, r, u in zip(t, states, flows, controls)])
@@ -345,17 +523,32 @@ class Simulator:
         q = _unit(state[:4])
         omega, x = state[4:7], state[7]
         i6, idot6, _ = self._poly.at(x, rate)
-        inertia = _rows(i6)
+        inertia, inertia_rate, com = _rows(i6), _rows(idot6), self._com(x)
+        internal = line = ZERO
+        kinetic_extra = potential = 0.0
+        y = state[self._eff:]
+        if not self._fast:
+            inst = self._instant(state, rate, 0.0)
+            self._coupling.adjust(inst, y)
+            terms = self._coupling.terms(inst, y)
+            inertia, inertia_rate, com = _rows(inst.inertia), _rows(inst.inertia_rate), inst.com
+            for part in terms:
+                internal = tuple(a + b for a, b in zip(internal, part.h))
+            if self.line is not None:
+                line = tuple(rate * c for c in self.line.lever(com))
+            if self.slosh is not None:
+                kinetic_extra = self.slosh.kinetic(inst, y)
+                potential = self.slosh.potential(x, y)
         h_body = times_vector(inertia, omega)
-        torques = {'mass_flow': tuple(-c for c in times_vector(_rows(idot6), omega)),
+        torques = {'mass_flow': tuple(-c for c in times_vector(inertia_rate, omega)),
                    'control': tuple(control)}
         forces = {'mass_flow': ZERO, 'control': ZERO}
         r_nb = quat_rows(q)
-        shadow = False
+        shadow = 0.0
         if self.environment is not None:
             position, velocity = tuple(state[8:11]), tuple(state[11:14])
             env_forces, env_torques, shadow = self.environment.evaluate(
-                t, position, velocity, r_nb, inertia, self._com(x))
+                t, position, velocity, r_nb, inertia, com)
             torques.update(env_torques)
             forces.update(env_forces)
             r_frame = transpose_times(lvlh_rows(position, velocity), r_nb)
@@ -364,15 +557,17 @@ class Simulator:
             r_frame = r_nb
         torques['total'] = tuple(sum(parts) for parts in zip(*torques.values()))
         forces['total'] = tuple(sum(parts) for parts in zip(*forces.values()))
+        rotational = 0.5 * sum(w * h for w, h in zip(omega, h_body))
         return Sample(
             t=t, quaternion=q, omega=tuple(omega), euler_321=euler321_of_rows(r_frame),
-            mass=self.total_mass, com=self._com(x), inertia=inertia,
+            mass=self.total_mass, com=com, inertia=inertia,
             fuel=tuple(f + x * d for f, d in zip(self._fuel0, self._fuel_direction)),
             flow_rate=rate, transferred=x, torques=torques, forces=forces,
-            angular_momentum=times_vector(r_nb, h_body),
-            rotational_energy=0.5 * sum(w * h for w, h in zip(omega, h_body)),
+            angular_momentum=times_vector(r_nb, tuple(a + b for a, b in zip(h_body, internal))),
+            rotational_energy=rotational, kinetic_energy=rotational + kinetic_extra,
+            potential_energy=potential, line_momentum=line, slosh=tuple(y),
             position=position, velocity=velocity, in_shadow=float(shadow),
-            tank_names=self.tank_names,
+            tank_names=self.tank_names, slosh_labels=self.slosh_labels,
             euler_frame='lvlh' if self.environment is not None else 'eci')
 
 

@@ -1,19 +1,90 @@
-"""From a scenario to the stack's mass model and the limits of the propellant flow."""
+"""From a scenario to the stack's mass model, its effectors and the limits of the flow."""
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from .effectors import SloshMass
 from .mass import MassModel, box_inertia, cylinder_inertia, sphere_inertia
 
 
-def shape_inertia(shape, mass):
-    """Central inertia (3, 3) kg·m² of a Shape carrying mass kg spread uniformly."""
+def shape_inertia(shape, mass, orientation=None):
+    """Central inertia (3, 3) kg·m² of a Shape carrying mass kg spread uniformly; orientation
+    (3×3 rows, shape axes -> stack axes) rotates it."""
     if shape.kind == 'box':
-        return box_inertia(mass, shape.size)
-    if shape.kind == 'cylinder':
-        return cylinder_inertia(mass, shape.radius, shape.length, shape.axis)
-    return np.zeros((3, 3))
+        j = box_inertia(mass, shape.size)
+    elif shape.kind == 'cylinder':
+        j = cylinder_inertia(mass, shape.radius, shape.length, shape.axis)
+    else:
+        j = np.zeros((3, 3))
+    if orientation is not None:
+        r = np.array(orientation)
+        j = r @ j @ r.T
+    return j
+
+
+def inertia_matrix(six):
+    """[ixx, iyy, izz, ixy, ixz, iyz] (kg·m²) as a (3, 3) tensor."""
+    xx, yy, zz, xy, xz, yz = six
+    return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]], dtype=float)
+
+
+def body_inertia(body):
+    """A body's central inertia: the measured tensor if given, else its (rotated) shape's."""
+    if body.inertia is not None:
+        return inertia_matrix(body.inertia)
+    return shape_inertia(body.shape, body.mass, body.orientation)
+
+
+def panel_inertia(panel):
+    """Thin flat plate, side a along ``axis``, side b across it (m): m/12 (b², a², a² + b²)
+    about (axis, normal × axis, normal)."""
+    a, b = panel.size
+    n = np.array(panel.normal)
+    u = np.array(panel.axis)
+    v = np.cross(n, u)
+    m = panel.mass / 12.0
+    return m * (b * b * np.outer(u, u) + a * a * np.outer(v, v) + (a * a + b * b) * np.outer(n, n))
+
+
+def transfer_path(scenario):
+    """Waypoints (k, 3) m of the line, from the donor's centroid to the receiver's."""
+    tr = scenario.transfer
+    start = scenario.tanks[scenario.tank_index(tr.source)].position
+    end = scenario.tanks[scenario.tank_index(tr.target)].position
+    points = [tuple(start)] + [tuple(p) for p in tr.line] + [tuple(end)]
+    keep = [p for i, p in enumerate(points) if i == 0 or p != points[i - 1]]
+    return np.array(keep if len(keep) > 1 else [start, end], dtype=float)
+
+
+def line_parts(scenario):
+    """The line's propellant as thin rods, mass by length: (masses, centroids, inertias)."""
+    path = transfer_path(scenario)
+    seg = np.diff(path, axis=0)
+    lengths = np.linalg.norm(seg, axis=1)
+    total = lengths.sum()
+    if scenario.transfer.line_mass <= 0.0 or total <= 0.0:
+        return np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3, 3))
+    masses = scenario.transfer.line_mass * lengths / total
+    inertias = []
+    for m, d, length in zip(masses, seg, lengths):
+        u = d / length if length else np.zeros(3)
+        inertias.append(m * length ** 2 / 12.0 * (np.eye(3) - np.outer(u, u)))
+    return masses, 0.5 * (path[:-1] + path[1:]), np.array(inertias)
+
+
+def slosh_masses(scenario):
+    """SloshMass per tank with a ``slosh`` block, in tank order."""
+    return tuple(SloshMass(i, t.slosh.mass_fraction, 2.0 * math.pi * t.slosh.frequency_hz,
+                           t.slosh.damping_ratio, t.position, t.slosh.axes)
+                 for i, t in enumerate(scenario.tanks) if t.slosh is not None)
+
+
+def slosh_labels(scenario):
+    """Names of the slosh states: '<tank>.<axis>.displacement_m' ..., then the rates."""
+    names = [f'{t.name}.{label}' for t in scenario.tanks if t.slosh is not None
+             for label in t.slosh.labels]
+    return tuple(f'{n}.displacement_m' for n in names) + tuple(f'{n}.rate_m_s' for n in names)
 
 
 def tank_unit_inertia(tank, bodies):
@@ -22,17 +93,24 @@ def tank_unit_inertia(tank, bodies):
         return sphere_inertia(1.0, tank.radius)
     if tank.model == 'uniform':
         host = next(b for b in bodies if b.name == tank.body)
-        return shape_inertia(host.shape, 1.0)
+        return shape_inertia(host.shape, 1.0, host.orientation)
     return np.zeros((3, 3))
 
 
 def mass_model(scenario):
-    """The MassModel (dry parts + tanks) of a Scenario."""
+    """The MassModel (dry parts, panels and line propellant + tanks) of a Scenario."""
     bodies = scenario.bodies
+    panels = [p for b in bodies for p in b.panels]
+    line_mass, line_position, line_inertia = line_parts(scenario)
     return MassModel(
-        dry_mass=np.array([b.mass for b in bodies]),
-        dry_position=np.array([b.position for b in bodies], dtype=float),
-        dry_inertia=np.array([shape_inertia(b.shape, b.mass) for b in bodies]),
+        dry_mass=np.concatenate([[b.mass for b in bodies], [p.mass for p in panels],
+                                 line_mass]),
+        dry_position=np.concatenate([np.array([b.position for b in bodies], dtype=float),
+                                     np.array([p.position for p in panels],
+                                              dtype=float).reshape(-1, 3), line_position]),
+        dry_inertia=np.concatenate([np.array([body_inertia(b) for b in bodies]),
+                                    np.array([panel_inertia(p) for p in panels]).reshape(
+                                        -1, 3, 3), line_inertia]),
         tank_position=np.array([t.position for t in scenario.tanks], dtype=float),
         tank_unit_inertia=np.array([tank_unit_inertia(t, bodies) for t in scenario.tanks]))
 
@@ -66,12 +144,13 @@ class FlowLimits:
         donor = scenario.tanks[scenario.tank_index(tr.source)]
         receiver = scenario.tanks[scenario.tank_index(tr.target)]
         low, high = transfer_bounds(scenario)
-        reasons = {donor.fuel: 'donor empty', receiver.capacity - receiver.fuel: 'receiver full',
-                   tr.amount: 'amount transferred'}
-        back = {receiver.fuel: 'receiver empty', donor.capacity - donor.fuel: 'donor full',
-                tr.amount: 'amount returned'}
-        return cls(tr.min_rate, tr.max_rate, low, high, reasons[high],
-                   back.get(-low, 'reverse flow not allowed'))
+        reasons = ((donor.fuel, 'donor empty'),
+                   (receiver.capacity - receiver.fuel, 'receiver full'),
+                   (tr.amount, 'amount transferred'))
+        back = ((receiver.fuel, 'receiver empty'), (donor.capacity - donor.fuel, 'donor full'),
+                (tr.amount, 'amount returned'))
+        return cls(tr.min_rate, tr.max_rate, low, high, _names(reasons, high),
+                   _names(back, -low) if low < 0.0 else 'reverse flow not allowed')
 
     def clamp(self, rate):
         """Command (kg/s) clamped to [min_rate, max_rate]."""
@@ -84,13 +163,25 @@ class FlowLimits:
             return 0.0
         return rate
 
-    def time_to_bound(self, rate, x):
-        """Seconds until x reaches the bound it flows toward (inf when not flowing)."""
-        if rate > 0.0:
-            return (self.high - x) / rate
-        if rate < 0.0:
-            return (self.low - x) / rate
-        return math.inf
+    def time_to_bound(self, rate, x, slope=0.0):
+        """Seconds until x reaches the bound it flows toward (inf when it does not), for a
+        flow rate (kg/s) changing at slope (kg/s²): x + rate τ + ½ slope τ² = bound."""
+        if slope == 0.0:
+            if rate > 0.0:
+                return (self.high - x) / rate
+            if rate < 0.0:
+                return (self.low - x) / rate
+            return math.inf
+        best = math.inf
+        for bound, sign in ((self.high, 1.0), (self.low, -1.0)):
+            for tau in _roots(0.5 * slope, rate, x - bound):
+                if tau > 0.0 and sign * (rate + slope * tau) > 0.0:
+                    best = min(best, tau)
+        return best
+
+    def reason(self, rate):
+        """Why a flow of this sign stopped."""
+        return self.high_reason if rate > 0.0 else self.low_reason
 
     def bound_reached(self, rate, x):
         """Why a flow of rate cannot run at x, or None if it can."""
@@ -100,3 +191,17 @@ class FlowLimits:
         if rate < 0.0 and x <= self.low:
             return self.low_reason
         return None
+
+
+def _names(limits, bound):
+    """'donor empty and amount transferred' when several limits are the bound."""
+    return ' and '.join(name for value, name in limits if value == bound)
+
+
+def _roots(a, b, c):
+    """Real roots of a τ² + b τ + c (a ≠ 0), computed without cancellation."""
+    disc = b * b - 4.0 * a * c
+    if disc < 0.0:
+        return ()
+    q = -0.5 * (b + math.copysign(math.sqrt(disc), b))
+    return (q / a, c / q) if q != 0.0 else (0.0,)

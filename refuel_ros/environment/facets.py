@@ -3,7 +3,8 @@
 A facet is a flat plate fixed in the ``stack`` frame: area (m²), outward unit normal, centroid
 (m, stack coordinates), the name of its body and optical fractions (specular, diffuse; the rest
 is absorbed). Boxes give 6 faces; cylinders ``CYLINDER_SIDES`` side plates plus two end caps;
-point bodies none. Faces pressed together at the docking interface (opposite normals, same
+point bodies none; a body's ``orientation`` turns its faces, and each panel adds a front and a
+back plate. Faces pressed together at the docking interface (opposite normals, same
 centroid) lose the overlapping area: min(A1, A2) from each, which is exact for the coaxial
 stacks of the mission cases. Other self-shadowing is not modelled (PHYSICS.md §3.2).
 """
@@ -56,8 +57,27 @@ def _cylinder_faces(radius, length, axis, center):
     return out
 
 
+def _rotated(faces, orientation, center):
+    """Faces of a shape turned by orientation (rows, shape -> stack) about its centre."""
+    if orientation is None:
+        return faces
+
+    def turn(v):
+        return tuple(sum(orientation[i][j] * v[j] for j in range(3)) for i in range(3))
+    return [(area, turn(normal), tuple(c + d for c, d in zip(center, turn(
+        tuple(p - q for p, q in zip(centroid, center))))))
+        for area, normal, centroid in faces]
+
+
+def panel_faces(panel):
+    """Front and back plates of a flat panel."""
+    a, b = panel.size
+    back = tuple(-c for c in panel.normal)
+    return [(a * b, panel.normal, panel.position), (a * b, back, panel.position)]
+
+
 def body_facets(bodies):
-    """Facets of every body (tuple of Facet), with docking-interface contact removed."""
+    """Facets of every body and panel (tuple of Facet), docking-interface contact removed."""
     plates = []
     for body in bodies:
         shape = body.shape
@@ -67,8 +87,12 @@ def body_facets(bodies):
             faces = _cylinder_faces(shape.radius, shape.length, shape.axis, body.position)
         else:
             faces = []
+        faces = _rotated(faces, body.orientation, body.position)
         plates += [[area, normal, centroid, body.name, body.specular, body.diffuse]
                    for area, normal, centroid in faces]
+        for panel in body.panels:
+            plates += [[area, normal, centroid, f'{body.name}.{panel.name}', panel.specular,
+                        panel.diffuse] for area, normal, centroid in panel_faces(panel)]
     _remove_contact(plates)
     return tuple(Facet(*p) for p in plates if p[0] > 1e-12)
 

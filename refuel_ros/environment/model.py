@@ -2,7 +2,7 @@
 
 ``Environment.evaluate`` returns every enabled source's force and torque in stack axes, the
 torques about the instantaneous COM (the lever arms move with the propellant, PHYSICS.md
-§1.10). Sources: gravity_gradient, drag, srp, plume.
+§1.10). Sources: gravity_gradient, drag, srp, plume, magnetic.
 """
 import math
 
@@ -11,12 +11,15 @@ from .drag import drag_force_torque
 from .facets import body_facets
 from .gravity_gradient import gravity_gradient_torque
 from .orbit import MU_EARTH, OMEGA_EARTH, R_EARTH
+from .magnetic import dipole_axis_eci, dipole_field, magnetic_torque
 from .plume import plume_force_torque
 from .srp import srp_force_torque
-from .sun import AU, SOLAR_PRESSURE_1AU, in_shadow, julian_date, sun_position
+from .sun import (
+    AU, SOLAR_PRESSURE_1AU, cone_angles, cylinder_boundary, in_shadow, julian_date,
+    sun_position, sunlit_fraction)
 from .vec import ZERO
 
-SOURCES = ('gravity_gradient', 'drag', 'srp', 'plume')
+SOURCES = ('gravity_gradient', 'drag', 'srp', 'plume', 'magnetic')
 
 
 def drag_coefficient(cd, model, altitude):
@@ -37,15 +40,47 @@ class Environment:
         self.facets = body_facets(scenario.bodies)
         self.epoch_jd = julian_date(scenario.orbit.epoch)
         self.thrusters = scenario.thrusters
+        self.shadow = env.shadow
+        self.dipole = env.magnetic_dipole
+
+    def sun(self, t):
+        """Sun position (m, eci) at sim time t (s)."""
+        direction, distance = sun_position(self.epoch_jd + t / 86400.0)
+        return tuple(distance * AU * c for c in direction)
+
+    def shadow_functions(self):
+        """{boundary: g(t, r)}: continuous functions of the COM position r (m, eci), positive
+        on the sunlit side, zero on the boundary (for the adaptive run's events)."""
+        if self.shadow == 'cylindrical':
+            def shadow(t, r):
+                sun = self.sun(t)
+                d = math.sqrt(sum(c * c for c in sun))
+                return cylinder_boundary(r, tuple(c / d for c in sun))
+            return {'shadow': shadow}
+
+        def penumbra(t, r):
+            a, b, c = cone_angles(r, self.sun(t))
+            return c - (a + b)
+
+        def umbra(t, r):
+            a, b, c = cone_angles(r, self.sun(t))
+            return c - (b - a)
+        return {'penumbra': penumbra, 'umbra': umbra}
+
+    @staticmethod
+    def shadow_name(boundary, sunlit_side):
+        """'umbra entry', 'penumbra exit', ... for a crossing of boundary."""
+        return f'{boundary} {"exit" if sunlit_side else "entry"}'
 
     def evaluate(self, t, r, v, r_nb, inertia, com):
-        """({source: force N}, {source: torque N·m}, in_shadow) in stack axes.
+        """({source: force N}, {source: torque N·m}, shadow) in stack axes; shadow is the
+        fraction of the Sun hidden by the Earth (0 sunlit, 1 umbra).
 
         t: sim s; r, v: COM position and velocity (m, m/s, eci); r_nb: rows of R_{eci<-stack};
         inertia: rows of I_C (kg·m², stack axes); com: m in stack coordinates.
         """
         forces, torques = {}, {}
-        shadow = False
+        shadow = 0.0
         if 'gravity_gradient' in self.sources:
             forces['gravity_gradient'] = ZERO
             torques['gravity_gradient'] = gravity_gradient_torque(MU_EARTH, _to_body(r_nb, r),
@@ -58,15 +93,23 @@ class Environment:
                 drag_coefficient(self.cd, self.cd_model, altitude))
         if 'srp' in self.sources:
             sun, distance = sun_position(self.epoch_jd + t / 86400.0)
-            shadow = in_shadow(r, sun)
             to_sun = tuple(distance * AU * s - p for s, p in zip(sun, r))
+            if self.shadow == 'cylindrical':
+                lit = 0.0 if in_shadow(r, sun) else 1.0
+            else:
+                lit = sunlit_fraction(r, tuple(distance * AU * s for s in sun))
+            shadow = 1.0 - lit
             length = math.sqrt(sum(c * c for c in to_sun))
-            pressure = 0.0 if shadow else SOLAR_PRESSURE_1AU * (AU / length) ** 2
+            pressure = lit * SOLAR_PRESSURE_1AU * (AU / length) ** 2
             forces['srp'], torques['srp'] = srp_force_torque(
                 pressure, _to_body(r_nb, tuple(c / length for c in to_sun)), self.facets, com)
         if 'plume' in self.sources:
             forces['plume'], torques['plume'] = plume_force_torque(t, self.thrusters,
                                                                    self.facets, com)
+        if 'magnetic' in self.sources:
+            field = dipole_field(r, dipole_axis_eci(self.epoch_jd + t / 86400.0))
+            forces['magnetic'] = ZERO
+            torques['magnetic'] = magnetic_torque(self.dipole, _to_body(r_nb, field))
         return forces, torques, shadow
 
 

@@ -1,13 +1,15 @@
 """Sun direction and Earth shadow (PHYSICS.md §3.5).
 
 Low-precision Sun: Vallado Algorithm 29, 1950–2050 to about 0.01 deg, in the mean-equator
-inertial frame, which refuel_ros takes as ``eci``. Shadow: cylindrical, no penumbra.
+inertial frame, which refuel_ros takes as ``eci``. Shadow: cylindrical (the thesis-level
+default) or conical with penumbra (Montenbruck & Gill, Satellite Orbits, §3.4.2).
 """
 import math
 from datetime import datetime, timezone
 
 AU = 149_597_870_700.0  # m
 R_EARTH = 6378.137e3  # m
+R_SUN = 6.957e8  # m (IAU 2015 nominal solar radius)
 SOLAR_PRESSURE_1AU = 4.56e-6  # N/m² (PHYSICS.md §3.3, Vallado-based value)
 
 
@@ -40,3 +42,42 @@ def in_shadow(r, sun_unit):
     perp2 = (r[0] - along * sun_unit[0]) ** 2 + (r[1] - along * sun_unit[1]) ** 2 \
         + (r[2] - along * sun_unit[2]) ** 2
     return perp2 < R_EARTH ** 2
+
+
+def cylinder_boundary(r, sun_unit):
+    """Signed distance (m) outside the shadow cylinder: < 0 inside. Continuous, for events."""
+    along = r[0] * sun_unit[0] + r[1] * sun_unit[1] + r[2] * sun_unit[2]
+    if along >= 0.0:
+        return math.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2) - R_EARTH
+    perp2 = (r[0] - along * sun_unit[0]) ** 2 + (r[1] - along * sun_unit[1]) ** 2 \
+        + (r[2] - along * sun_unit[2]) ** 2
+    return math.sqrt(perp2) - R_EARTH
+
+
+def cone_angles(r, sun):
+    """(a, b, c) rad: apparent radii of the Sun and the Earth seen from r (m, eci) and their
+    angular separation; sun is the Sun's position (m, eci)."""
+    to_sun = tuple(s - p for s, p in zip(sun, r))
+    d_sun = math.sqrt(sum(c * c for c in to_sun))
+    d = math.sqrt(sum(c * c for c in r))
+    a = math.asin(min(1.0, R_SUN / d_sun))
+    b = math.asin(min(1.0, R_EARTH / d))
+    cos_c = -sum(p * s for p, s in zip(r, to_sun)) / (d * d_sun)
+    return a, b, math.acos(max(-1.0, min(1.0, cos_c)))
+
+
+def sunlit_fraction(r, sun):
+    """Fraction ν of the solar disc visible from r (m, eci): 1 in sunlight, 0 in umbra, the
+    uncovered area of two overlapping discs in penumbra (Montenbruck & Gill Eq. 3.87)."""
+    a, b, c = cone_angles(r, sun)
+    if c >= a + b:
+        return 1.0
+    if c <= b - a:
+        return 0.0
+    if c <= a - b:  # annular: the Earth inside the Sun's disc
+        return 1.0 - b * b / (a * a)
+    x = (c * c + a * a - b * b) / (2.0 * c)
+    y = math.sqrt(max(0.0, a * a - x * x))
+    area = a * a * math.acos(max(-1.0, min(1.0, x / a))) \
+        + b * b * math.acos(max(-1.0, min(1.0, (c - x) / b))) - c * y
+    return max(0.0, min(1.0, 1.0 - area / (math.pi * a * a)))

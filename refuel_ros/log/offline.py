@@ -48,8 +48,8 @@ def write_trajectory(path, trajectory, scenario, progress=None, events=(),
     tr = scenario.transfer
     donor, receiver = scenario.tank_index(tr.source), scenario.tank_index(tr.target)
     builder = MessageBuilder(types.message_classes(), donor, receiver,
-                             tuple(trajectory.torques))
-    topics = output_topics(trajectory.torques)
+                             tuple(trajectory.torques), trajectory.slosh_labels)
+    topics = output_topics(trajectory.torques, bool(trajectory.slosh_labels))
     n = len(trajectory)
     if n == 0:
         raise RefuelError('nothing to write: the trajectory has no samples')

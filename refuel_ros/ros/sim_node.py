@@ -163,8 +163,10 @@ class SimNode(Node):
         self._last_spin = 0.0
         tr = self.scenario.transfer
         self.types = RclpyTypes()
+        self.slosh_labels = first.slosh_labels
         self.builder = MessageBuilder(self.types, self.scenario.tank_index(tr.source),
-                                      self.scenario.tank_index(tr.target), self.torque_sources)
+                                      self.scenario.tank_index(tr.target), self.torque_sources,
+                                      self.slosh_labels)
         self.picture = MarkerBuilder(self.types, self.scenario)
         self.markers_hz = p['markers_hz']
         self._markers_due = -math.inf  # monotonic time from which the next markers may go out
@@ -206,7 +208,7 @@ class SimNode(Node):
                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.state_qos = state_qos
         self.pubs = {}
-        for topic, msgtype in output_topics(self.torque_sources).items():
+        for topic, msgtype in output_topics(self.torque_sources, bool(self.slosh_labels)).items():
             if topic != CLOCK:
                 self.pubs[topic] = self.create_publisher(self.types[msgtype], topic, state_qos)
         self.clock_topic = self.resolve_topic_name(CLOCK)  # after remaps (/clock:=...)
@@ -243,7 +245,7 @@ class SimNode(Node):
             self.destroy_publisher(self.pubs.pop(CLOCK))
 
     def _register_recording(self):
-        for topic, msgtype in output_topics(self.torque_sources).items():
+        for topic, msgtype in output_topics(self.torque_sources, bool(self.slosh_labels)).items():
             name = self.clock_topic if topic == CLOCK else self.pubs[topic].topic_name
             self.recording.add_topic(name, msgtype, self.state_qos, fixed=True)
         self.recording.add_topic(self.markers_pub.topic_name,
