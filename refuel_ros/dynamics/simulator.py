@@ -165,8 +165,9 @@ class Simulator:
         """Slosh displacements (m) then rates (m/s), in the order of ``slosh_labels``."""
         return np.array(self._state[self._eff:])
 
-    def set_state(self, quaternion=None, omega=None, transferred=None):
-        """Overwrite parts of the state: q_{eci<-stack} (4,), ω (3,) rad/s, x (kg)."""
+    def set_state(self, quaternion=None, omega=None, transferred=None, slosh=None):
+        """Overwrite parts of the state: q_{eci<-stack} (4,), ω (3,) rad/s, x (kg), slosh
+        displacements then rates (m, m/s) in the order of ``slosh_labels``."""
         q = self.quaternion if quaternion is None else np.array(
             _finite_vector(quaternion, 'quaternion', 4))
         if not np.linalg.norm(q) > 0.0:
@@ -176,8 +177,13 @@ class Simulator:
         if not self.limits.low <= x <= self.limits.high:
             raise InputError(f'transferred mass {x} kg outside [{self.limits.low}, '
                              f'{self.limits.high}] kg')
+        effector = self._state[self._eff:]
+        if slosh is not None:
+            effector = _finite_vector(slosh, 'slosh state', len(self.slosh_labels))
+            if max(map(abs, effector), default=0.0) > SLOSH_LIMIT:
+                raise InputError(f'slosh state beyond {SLOSH_LIMIT:g} m or m/s')
         self._state = tuple((q / np.linalg.norm(q)).tolist()) + tuple(w) + (x,) \
-            + self._state[8:]
+            + self._state[8:self._eff] + tuple(effector)
 
     # ----------------------------------------------------------------------------- inputs
 
