@@ -78,17 +78,22 @@ def run_simulation(sim, duration, rate_hz, step, rtol, progress):
     per_chunk = math.ceil(samples / chunks)
     parts = []
     done = 0
+    start = sim.t
+    rest = duration - samples * period
+    tail = rest > 1e-9 * max(1.0, duration)  # the run ends at duration, also between samples
     while done < samples:
         n = min(per_chunk, samples - done)
+        # chunk ends are absolute targets, so that 100 chunks end where one run would
+        target = start + (duration if done + n == samples and not tail else (done + n) * period)
         if step:
             part = sim.run_fixed(n * period, step, period)
         else:
-            part = sim.advance(n * period, period, rtol=rtol)
+            part = sim.advance(target - sim.t, period, rtol=rtol)
         parts.append(part if not parts else part.rows(1))
         done += n
         progress(done, samples)
-    rest = duration - samples * period
-    if rest > 1e-9 * max(1.0, duration):  # the run ends at duration, also between samples
+    if tail:
+        rest = start + duration - sim.t
         part = sim.run_fixed(rest, step, rest) if step else sim.advance(rest, rest, rtol=rtol)
         parts.append(part if not parts else part.rows(1))
     return Trajectory.concatenate(parts) if parts else Trajectory.from_samples([sim.sample()])

@@ -206,3 +206,18 @@ def test_offaxis_centaur_line_carries_two_mdot_b_d():
         2247.0 + 2100.0 + 20830.0 + 150.0)
     assert h[2] == pytest.approx(-10.0 * 11.34 * (2.0 * 1.0 - c_y), rel=1e-12)
     assert math.hypot(h[0], h[1]) < 1e-9
+
+
+@pytest.mark.parametrize('transfer, problem', [
+    ({'line': [[0, 1e9, 0]]}, r'line\.0\.1'), ({'line': 'up'}, 'waypoints'),
+    ({'line': [[0, 1]]}, '3 numbers'), ({'line_mass': -1.0}, 'line_mass'),
+    ({'line_mass': float('nan')}, 'finite'), ({'ramp_s': -2.0}, 'ramp_s'),
+    ({'ramp_s': 1e300}, 'ramp_s'), ({'line': [[0, 1, 0]] * 65}, 'at most 64'),
+])
+def test_bad_line_and_ramp_keys_are_rejected_with_the_key(transfer, problem):
+    from refuel_ros.scenario import ScenarioError
+    import yaml
+    data = yaml.safe_load(_scenario().text)
+    data['transfer'].update(transfer)
+    with pytest.raises(ScenarioError, match=problem):
+        scenario_from_dict(data)

@@ -358,9 +358,12 @@ class Simulator:
         """Integrate adaptively (DOP853) for duration s and return the Trajectory sampled every
         sample_period s from the current time (both ends included)."""
         n = int(math.floor(duration / sample_period + 1e-9))
+        end = self.t + duration
         times = self.t + sample_period * np.arange(n + 1)
-        if times[-1] < self.t + duration - 1e-9:
-            times = np.append(times, self.t + duration)
+        if times[-1] < end - 1e-9:
+            times = np.append(times, end)
+        else:
+            times[-1] = end  # exactly: chunked runs land on their targets
         samples = [], [], [], []
         self._clock = (self.t, None, 0)
         while True:
