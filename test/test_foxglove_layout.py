@@ -42,7 +42,7 @@ def _resolve(msgtype, fields):
 
 def test_every_plot_path_is_a_published_number(layout):
     plots = [c for pid, c in layout['configById'].items() if pid.startswith('Plot!')]
-    assert len(plots) == 5
+    assert len(plots) == 6
     for config in plots:
         for path in config['paths']:
             topic, fields = re.match(r'^(/[a-zA-Z0-9_/-]+?)((?:\.[a-z_0-9]+(?:\[\d+\])?)+)$',

@@ -45,11 +45,15 @@ def test_every_topic_has_documented_type_and_stamps_equal_clock(harness):
         assert names[full] == [msgtype], topic
     clocks = [stamp(m) for m in h.received['clock']]
     assert clocks == [round(k * 0.01e9) for k in range(51)]
+    headerless = ('/clock', 'clock', 'diagnostics', 'refuel/transfer', 'refuel/energy')
     for topic in output_topics(h.node.torque_sources):
-        if topic not in ('/clock', 'refuel/transfer'):  # Float64MultiArray has no header
+        if topic not in headerless:  # Float64MultiArray has no header
             assert [stamp(m) for m in h.received[topic]] == clocks, topic
     frames = {t: {m.header.frame_id for m in h.received[t]} for t in h.received if
-              t not in ('clock', 'diagnostics', 'refuel/transfer')}
+              t not in headerless}
+    assert frames['refuel/angular_momentum'] == {'eci'}
+    assert h.received['refuel/energy'][0].layout.dim[0].label == (
+        'kinetic_energy_j,rotational_energy_j,slosh_potential_energy_j')
     assert frames['refuel/attitude'] == {'eci'} and frames['refuel/angular_velocity'] == {'stack'}
     assert frames['refuel/euler_321'] == {'lvlh'} and frames['refuel/mass_properties'] == {'stack'}
     assert frames['refuel/torque/total'] == {'stack_com'}
