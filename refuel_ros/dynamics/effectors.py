@@ -10,21 +10,24 @@ relative to the hub's structure: the propellant flowing through the line, slosh 
 and the motion obeys dH/dt|_eci = τ_ext (a closed system), i.e. in stack axes
 
     I_C ω̇ + Σ_e G_e a_e = τ − İ_C ω − ω × H − Σ_e (ḣ⁰_e + m̈ ∂ḣ_e/∂m̈)       rotational rows
-    G_eᵀ ω̇ + M_e a_e   = f⁰_e + m̈ ∂f_e/∂m̈                                 each effector's rows
+    R_e ω̇ + B_e a_e     = f⁰_e + m̈ ∂f_e/∂m̈                                 each effector's rows
 
 a_e are the effector's accelerations (none for the line) and ḣ_e = ḣ⁰_e + G_e a_e + m̈ ∂ḣ_e/∂m̈.
-The matrix is a mass matrix (symmetric positive definite), so one small solve gives ω̇ and
-every a_e. A step Δṁ of the flow is the same system integrated over an instant: the jump
-[Δω, Δa-rates] solves the same matrix against Δṁ times the m̈ columns (``Coupling.impulse``),
-which keeps R (I_C ω + Σ h_e) continuous. Derivation and assumptions: docs/physics.md.
+Effectors couple only through the hub, so each one eliminates its own rows (a = B⁻¹ (f − R ω̇),
+Basilisk's back-substitution): the hub solves a 3×3 system for ω̇, then every effector gets
+its a_e. A step Δṁ of the flow is the same system integrated over an instant: the jump
+[Δω, Δ rates] solves it against Δṁ times the m̈ columns (``Coupling.impulse``), which keeps
+R (I_C ω + Σ h_e) continuous. Derivation and assumptions: docs/physics.md.
 
 Every effector implements ``state_size``, ``initial_state()``, ``adjust(inst, y)`` (only those
-that move mass change the hub's COM and inertia) and ``terms(inst, y)`` -> Terms, and
+that move mass change the hub's COM and inertia), ``terms(inst, y)`` -> Terms and
 ``derivative(y, accelerations)``.
 """
 from dataclasses import dataclass
 
 import numpy as np
+
+from .eom import inverse6
 
 ZERO = (0.0, 0.0, 0.0)
 # Plain floats and tuples throughout, as in eom.py: on 3-vectors numpy's call overhead costs
@@ -83,7 +86,7 @@ def rows6(s):
     return ((s[0], s[3], s[4]), (s[3], s[1], s[5]), (s[4], s[5], s[2]))
 
 
-@dataclass
+@dataclass(slots=True)
 class Instant:
     """The hub at one instant, stack axes: x (kg moved), ṁ, m̈ (kg/s, kg/s²), ω (rad/s),
     total mass M (kg), COM c (m) and its rate ċ (m/s), the known part of c̈ (m/s²) and its m̈
@@ -104,18 +107,22 @@ class Instant:
     accel: tuple = ZERO
 
 
+ZERO6 = (0.0,) * 6
+
+
 @dataclass
 class Terms:
-    """One effector's part of the coupled equations (n: its accelerations)."""
+    """One effector's part of the coupled equations, already reduced to the hub's three rows
+    (Basilisk's back-substitution): its rows R ω̇ + B a = f are solved for a = B⁻¹ (f − R ω̇),
+    which leaves the hub with (I_C − G B⁻¹ R) ω̇ = rhs − G B⁻¹ f, and ``back`` recovers a."""
 
-    h: tuple                  # N·m·s, momentum about C beyond I_C ω
-    hdot0: tuple              # its rate without the a and m̈ parts
-    hdot_m: tuple = ZERO      # ∂ḣ/∂m̈
-    coupling: tuple = ()      # G: n columns ∂ḣ/∂a_i (3-tuples)
-    rows: tuple = ()          # the ω̇ coefficients of its own n rows (3-tuples)
-    block: tuple = ()         # its n rows' coefficients of its own accelerations (n × n)
-    force0: tuple = ()        # f⁰ (n)
-    force_m: tuple = ()       # ∂f/∂m̈ (n)
+    h: tuple                       # N·m·s, momentum about C beyond I_C ω
+    hdot0: tuple                   # its rate without the a and m̈ parts
+    hdot_m: tuple = ZERO           # ∂ḣ/∂m̈
+    inertia_shift: tuple = ZERO6   # G B⁻¹ R (6-tuple)
+    torque_shift: tuple = ZERO     # G B⁻¹ f⁰
+    torque_shift_m: tuple = ZERO   # G B⁻¹ ∂f/∂m̈
+    back: object = None            # back(ω̇, m̈ or step, impulse) -> accelerations (or jumps)
 
 
 def line_moment(waypoints):
@@ -149,6 +156,10 @@ class TransferLine:
     def lever(self, com):
         """∫ (r − c) × dr (m²) for COM c."""
         return _sub(self.area, cross(com, self.span))
+
+    def momentum(self, inst, y):
+        """h (N·m·s, stack axes) alone, for outputs."""
+        return _scale(inst.mdot, self.lever(inst.com))
 
     def terms(self, inst, y):
         lever = self.lever(inst.com)
@@ -204,7 +215,14 @@ class Slosh:
              _six(tank_unit_inertia[t]),
              self.masses[tanks.index(t)].fraction if t in tanks else 0.0,
              tanks.index(t) if t in tanks else None) for t in flowing)
-        self._gram = tuple(tuple(_dot(a, b) for b in self.axes) for a in self.axes)
+        # per mass: centroid, fuel-share at x = 0 and per kg moved, and its (column, axis)s
+        self._layout = tuple(
+            (self._pos[k], self._fuel0[k], self._per_flow[k],
+             tuple((c,) + self.axes[c] for c in range(self.n) if self.owner[c] == k))
+            for k in range(len(self.masses)))
+        # Σ m_k Ĵ_k = ja + x jb: the tank inertia the slosh masses do not take with them
+        self._unit_sum = (_lin6(*zip(self._fuel0, self._unit)),
+                          _lin6(*zip(self._per_flow, self._unit)))
 
     def initial_state(self):
         return (0.0,) * self.state_size
@@ -225,101 +243,227 @@ class Slosh:
     def adjust(self, inst, y):
         """Move the hub's COM and inertia for the displaced slosh masses (exact, not small).
 
-        About the stack origin I_O = I_C + M S(c); each mass moves from p_k to p_k + s_k and
-        takes no tank inertia Ĵ_k with it. İ_C = Σ_parts [J̇_i + ṁ_i S(ρ_i)] plus m_k Ṡ(ρ_k) for
-        the masses moving in the structure (PHYSICS.md §1.4). Written out in floats: this
-        runs at every integrator stage."""
+        I_C = I_hub − Σ m_k Ĵ_k + Σ m_k [S(p_k + s_k) − S(p_k)] − M [S(c) − S(c_hub)]: each mass
+        moves from its centroid p_k to p_k + s_k and takes no tank inertia Ĵ_k with it.
+        İ_C = Σ_parts [J̇_i + ṁ_i S(ρ_i)] plus m_k Ṡ(ρ_k) for the masses moving in the structure
+        (PHYSICS.md §1.4). Written out in floats: this runs at every integrator stage."""
         x, mdot, big_m = inst.x, inst.mdot, inst.mass
-        m = self.mass(x)
-        s, v = self.displacements(y)
-        c0 = inst.com
-        fx = fy = fz = 0.0
-        for mk, sk in zip(m, s):
-            fx += mk * sk[0]
-            fy += mk * sk[1]
-            fz += mk * sk[2]
-        com = (c0[0] + fx / big_m, c0[1] + fy / big_m, c0[2] + fz / big_m)
-        pairs = [(1.0, inst.inertia), (big_m, parallel6(c0)), (-big_m, parallel6(com))]
-        moved, rho = [], []
-        for mk, p, sk, unit in zip(m, self._pos, s, self._unit):
-            q = (p[0] + sk[0], p[1] + sk[1], p[2] + sk[2])
-            moved.append(q)
-            rho.append((q[0] - com[0], q[1] - com[1], q[2] - com[2]))
-            pairs += [(mk, parallel6(q)), (-mk, parallel6(p)), (-mk, unit)]
-        rate = []
-        for per_flow, p, unit, f, k in self._flowing:
-            r = per_flow * mdot
-            rate += [(r * (1.0 - f), unit),
-                     (r * (1.0 - f), parallel6((p[0] - com[0], p[1] - com[1], p[2] - com[2])))]
-            if k is not None:
-                rate.append((r * f, parallel6(rho[k])))
-        rx = ry = rz = ax = ay = az = bx = by = bz = 0.0
-        for mk, r, vk, fk, sk in zip(m, rho, v, self._per_flow, s):
-            d = 2.0 * (r[0] * vk[0] + r[1] * vk[1] + r[2] * vk[2])
-            rate.append((mk, (d - 2.0 * r[0] * vk[0], d - 2.0 * r[1] * vk[1],
-                              d - 2.0 * r[2] * vk[2], -(r[0] * vk[1] + r[1] * vk[0]),
-                              -(r[0] * vk[2] + r[2] * vk[0]), -(r[1] * vk[2] + r[2] * vk[1]))))
-            rk = fk * mdot  # ṁ_k = f_k ṁ_tank
-            rx += rk * sk[0] + mk * vk[0]
-            ry += rk * sk[1] + mk * vk[1]
-            rz += rk * sk[2] + mk * vk[2]
-            ax += 2.0 * rk * vk[0]
-            ay += 2.0 * rk * vk[1]
-            az += 2.0 * rk * vk[2]
-            bx += fk * sk[0]
-            by += fk * sk[1]
-            bz += fk * sk[2]
-        inst.com, inst.inertia, inst.inertia_rate = com, _lin6(*pairs), _lin6(*rate)
+        n = self.n
         inv = 1.0 / big_m
+        c0x, c0y, c0z = inst.com
+        ja, jb = self._unit_sum
+        i0, i1, i2, i3, i4, i5 = inst.inertia
+        i0 -= ja[0] + x * jb[0]
+        i1 -= ja[1] + x * jb[1]
+        i2 -= ja[2] + x * jb[2]
+        i3 -= ja[3] + x * jb[3]
+        i4 -= ja[4] + x * jb[4]
+        i5 -= ja[5] + x * jb[5]
+        dx = dy = dz = rx = ry = rz = ax = ay = az = bx = by = bz = 0.0
+        m, moved, vel = [], [], []
+        for (px, py, pz), f0, fk, cols in self._layout:
+            mk = f0 + x * fk
+            rk = fk * mdot  # ṁ_k = f_k ṁ_tank
+            sx = sy = sz = vx = vy = vz = 0.0
+            for c, ex, ey, ez in cols:
+                a, b = y[c], y[n + c]
+                sx += a * ex
+                sy += a * ey
+                sz += a * ez
+                vx += b * ex
+                vy += b * ey
+                vz += b * ez
+            # m_k [S(p + s) − S(p)]
+            i0 += mk * (2.0 * (py * sy + pz * sz) + sy * sy + sz * sz)
+            i1 += mk * (2.0 * (px * sx + pz * sz) + sx * sx + sz * sz)
+            i2 += mk * (2.0 * (px * sx + py * sy) + sx * sx + sy * sy)
+            i3 -= mk * (px * sy + sx * py + sx * sy)
+            i4 -= mk * (px * sz + sx * pz + sx * sz)
+            i5 -= mk * (py * sz + sy * pz + sy * sz)
+            dx += mk * sx
+            dy += mk * sy
+            dz += mk * sz
+            rx += rk * sx + mk * vx
+            ry += rk * sy + mk * vy
+            rz += rk * sz + mk * vz
+            ax += 2.0 * rk * vx
+            ay += 2.0 * rk * vy
+            az += 2.0 * rk * vz
+            bx += fk * sx
+            by += fk * sy
+            bz += fk * sz
+            m.append(mk)
+            moved.append((px + sx, py + sy, pz + sz))
+            vel.append((vx, vy, vz))
+        dx, dy, dz = dx * inv, dy * inv, dz * inv
+        # − M [S(c) − S(c_hub)], c = c_hub + d
+        i0 -= big_m * (2.0 * (c0y * dy + c0z * dz) + dy * dy + dz * dz)
+        i1 -= big_m * (2.0 * (c0x * dx + c0z * dz) + dx * dx + dz * dz)
+        i2 -= big_m * (2.0 * (c0x * dx + c0y * dy) + dx * dx + dy * dy)
+        i3 += big_m * (c0x * dy + dx * c0y + dx * dy)
+        i4 += big_m * (c0x * dz + dx * c0z + dx * dz)
+        i5 += big_m * (c0y * dz + dy * c0z + dy * dz)
+        cx, cy, cz = c0x + dx, c0y + dy, c0z + dz
+        rho = [(qx - cx, qy - cy, qz - cz) for qx, qy, qz in moved]
+        # İ_C: the flowing tanks' parts, then the masses moving in the structure
+        d0 = d1 = d2 = d3 = d4 = d5 = 0.0
+        for per_flow, (px, py, pz), unit, f, k in self._flowing:
+            r = per_flow * mdot
+            qx, qy, qz = px - cx, py - cy, pz - cz
+            w = r * (1.0 - f)
+            d0 += w * (unit[0] + qy * qy + qz * qz)
+            d1 += w * (unit[1] + qx * qx + qz * qz)
+            d2 += w * (unit[2] + qx * qx + qy * qy)
+            d3 += w * (unit[3] - qx * qy)
+            d4 += w * (unit[4] - qx * qz)
+            d5 += w * (unit[5] - qy * qz)
+            if k is not None:
+                qx, qy, qz = rho[k]
+                w = r * f
+                d0 += w * (qy * qy + qz * qz)
+                d1 += w * (qx * qx + qz * qz)
+                d2 += w * (qx * qx + qy * qy)
+                d3 -= w * qx * qy
+                d4 -= w * qx * qz
+                d5 -= w * qy * qz
+        for mk, (qx, qy, qz), (vx, vy, vz) in zip(m, rho, vel):
+            two = 2.0 * mk
+            d0 += two * (qy * vy + qz * vz)
+            d1 += two * (qx * vx + qz * vz)
+            d2 += two * (qx * vx + qy * vy)
+            d3 -= mk * (qx * vy + qy * vx)
+            d4 -= mk * (qx * vz + qz * vx)
+            d5 -= mk * (qy * vz + qz * vy)
+        inst.com = (cx, cy, cz)
+        inst.inertia = (i0, i1, i2, i3, i4, i5)
+        inst.inertia_rate = (d0, d1, d2, d3, d4, d5)
         cr, ca, cm = inst.com_rate, inst.com_accel, inst.com_accel_m
         inst.com_rate = (cr[0] + inv * rx, cr[1] + inv * ry, cr[2] + inv * rz)
         inst.com_accel = (ca[0] + inv * ax, ca[1] + inv * ay, ca[2] + inv * az)
         inst.com_accel_m = (cm[0] + inv * bx, cm[1] + inv * by, cm[2] + inv * bz)
-        self._cache = (m, tuple(f * mdot for f in self._per_flow), rho, v)
+        self._cache = (m, [f * mdot for f in self._per_flow], rho, vel)
 
     def terms(self, inst, y):
-        """Rows of each slosh axis: m_k e·(a_C + ω̇×ρ + ω×(ω×ρ) + 2ω×ρ̇ + ρ̈) = −kσ − cσ̇."""
+        """Rows of each slosh axis, m_k e·(a_C + ω̇×ρ + ω×(ω×ρ) + 2ω×ρ̇ + ρ̈) = −kσ − cσ̇,
+        divided by m_k so that an empty tank's massless slosh stays defined (its rows keep
+        k/m_k = ω_n² and c/m_k = 2ζω_n; it no longer moves the stack):
+
+            r_i·ω̇ + σ̈_i − Σ_j m_j (e_i·e_j) σ̈_j / M = f_i,   r_i = ρ_k × e_i
+
+        so B = E − A Aᵀ D / M (A: axes as rows, D = diag m), and by Woodbury
+        B⁻¹ y = y + A Q Σ_j m_j e_j y_j with Q = (M E − Σ_j m_j e_j e_jᵀ)⁻¹ (3×3): the hub's
+        reduced inertia is I_C − Σ m_i r_i r_iᵀ − K Q Kᵀ with K = Σ m_i r_i e_iᵀ."""
         m, mdot, rho, v = self._cache
-        w, cr, ca, cm = inst.omega, inst.com_rate, inst.com_accel, inst.com_accel_m
-        wx, wy, wz = w
+        wx, wy, wz = inst.omega
+        crx, cry, crz = inst.com_rate
+        ca, cm = inst.com_accel, inst.com_accel_m
+        acc = inst.accel
+        n = self.n
         hx = hy = hz = gx = gy = gz = 0.0
         known = []
-        for mk, rk, r, vk in zip(m, mdot, rho, v):
-            rv = cross(r, vk)
-            cv = cross(cr, vk)
-            hx += mk * rv[0]
-            hy += mk * rv[1]
-            hz += mk * rv[2]
-            gx += rk * rv[0] - mk * cv[0]
-            gy += rk * rv[1] - mk * cv[1]
-            gz += rk * rv[2] - mk * cv[2]
-            wr = cross(w, r)
-            ux, uy, uz = vk[0] - cr[0], vk[1] - cr[1], vk[2] - cr[2]
-            acc = inst.accel
-            known.append((acc[0] + wy * wr[2] - wz * wr[1] + 2.0 * (wy * uz - wz * uy) - ca[0],
-                          acc[1] + wz * wr[0] - wx * wr[2] + 2.0 * (wz * ux - wx * uz) - ca[1],
-                          acc[2] + wx * wr[1] - wy * wr[0] + 2.0 * (wx * uy - wy * ux) - ca[2]))
-        # Each row is divided by its m_k, so that an empty tank's massless slosh stays defined
-        # (its rows keep k/m_k = ω_n² and c/m_k = 2ζω_n; it no longer moves the stack).
-        rows, coupling, force0, force_m = [], [], [], []
-        n = self.n
-        for i, (k, e) in enumerate(zip(self.owner, self.axes)):
-            r = rho[k]
-            row = (r[1] * e[2] - r[2] * e[1], r[2] * e[0] - r[0] * e[2], r[0] * e[1] - r[1] * e[0])
-            rows.append(row)
-            coupling.append((m[k] * row[0], m[k] * row[1], m[k] * row[2]))
-            q = known[k]
-            force0.append(-(self._stiff[i] * y[i] + self._damp[i] * y[n + i]
-                            + e[0] * q[0] + e[1] * q[1] + e[2] * q[2]))
-            force_m.append(e[0] * cm[0] + e[1] * cm[1] + e[2] * cm[2])
-        inv = 1.0 / inst.mass
-        mo = [m[k] for k in self.owner]
-        gram = self._gram
-        block = tuple(tuple((1.0 if i == j else 0.0) - mo[j] * gram[i][j] * inv
-                            for j in range(n)) for i in range(n))
-        return Terms(h=(hx, hy, hz), hdot0=(gx, gy, gz), coupling=tuple(coupling),
-                     rows=tuple(rows), block=block, force0=tuple(force0),
-                     force_m=tuple(force_m))
+        for mk, rk, (qx, qy, qz), (vx, vy, vz) in zip(m, mdot, rho, v):
+            rvx, rvy, rvz = qy * vz - qz * vy, qz * vx - qx * vz, qx * vy - qy * vx
+            hx += mk * rvx
+            hy += mk * rvy
+            hz += mk * rvz
+            gx += rk * rvx - mk * (cry * vz - crz * vy)
+            gy += rk * rvy - mk * (crz * vx - crx * vz)
+            gz += rk * rvz - mk * (crx * vy - cry * vx)
+            ux, uy, uz = wy * qz - wz * qy, wz * qx - wx * qz, wx * qy - wy * qx  # ω × ρ
+            tx, ty, tz = vx - crx, vy - cry, vz - crz
+            known.append((acc[0] + wy * uz - wz * uy + 2.0 * (wy * tz - wz * ty) - ca[0],
+                          acc[1] + wz * ux - wx * uz + 2.0 * (wz * tx - wx * tz) - ca[1],
+                          acc[2] + wx * uy - wy * ux + 2.0 * (wx * ty - wy * tx) - ca[2]))
+        rows, f0, fm, mo = [], [], [], []
+        p0 = p1 = p2 = inst.mass
+        p3 = p4 = p5 = g0 = g1 = g2 = g3 = g4 = g5 = 0.0
+        k00 = k01 = k02 = k10 = k11 = k12 = k20 = k21 = k22 = 0.0
+        u0 = u1 = u2 = w0 = w1 = w2 = um0 = um1 = um2 = wm0 = wm1 = wm2 = 0.0
+        for i, (k, (ex, ey, ez)) in enumerate(zip(self.owner, self.axes)):
+            qx, qy, qz = rho[k]
+            r0, r1, r2 = qy * ez - qz * ey, qz * ex - qx * ez, qx * ey - qy * ex
+            kx, ky, kz = known[k]
+            mk = m[k]
+            fi = -(self._stiff[i] * y[i] + self._damp[i] * y[n + i] + ex * kx + ey * ky
+                   + ez * kz)
+            fmi = ex * cm[0] + ey * cm[1] + ez * cm[2]
+            rows.append((r0, r1, r2))
+            mo.append(mk)
+            f0.append(fi)
+            fm.append(fmi)
+            p0 -= mk * ex * ex
+            p1 -= mk * ey * ey
+            p2 -= mk * ez * ez
+            p3 -= mk * ex * ey
+            p4 -= mk * ex * ez
+            p5 -= mk * ey * ez
+            g0 += mk * r0 * r0
+            g1 += mk * r1 * r1
+            g2 += mk * r2 * r2
+            g3 += mk * r0 * r1
+            g4 += mk * r0 * r2
+            g5 += mk * r1 * r2
+            k00 += mk * r0 * ex
+            k01 += mk * r0 * ey
+            k02 += mk * r0 * ez
+            k10 += mk * r1 * ex
+            k11 += mk * r1 * ey
+            k12 += mk * r1 * ez
+            k20 += mk * r2 * ex
+            k21 += mk * r2 * ey
+            k22 += mk * r2 * ez
+            a, b = mk * fi, mk * fmi
+            u0 += a * r0
+            u1 += a * r1
+            u2 += a * r2
+            w0 += a * ex
+            w1 += a * ey
+            w2 += a * ez
+            um0 += b * r0
+            um1 += b * r1
+            um2 += b * r2
+            wm0 += b * ex
+            wm1 += b * ey
+            wm2 += b * ez
+        q = inverse6((p0, p1, p2, p3, p4, p5))
+        kq0 = sym_times(q, (k00, k01, k02))  # rows of K Q (Q symmetric)
+        kq1 = sym_times(q, (k10, k11, k12))
+        kq2 = sym_times(q, (k20, k21, k22))
+        shift = (g0 + kq0[0] * k00 + kq0[1] * k01 + kq0[2] * k02,
+                 g1 + kq1[0] * k10 + kq1[1] * k11 + kq1[2] * k12,
+                 g2 + kq2[0] * k20 + kq2[1] * k21 + kq2[2] * k22,
+                 g3 + kq0[0] * k10 + kq0[1] * k11 + kq0[2] * k12,
+                 g4 + kq0[0] * k20 + kq0[1] * k21 + kq0[2] * k22,
+                 g5 + kq1[0] * k20 + kq1[1] * k21 + kq1[2] * k22)
+        w = (w0, w1, w2)
+        wm = (wm0, wm1, wm2)
+        self._back = (rows, f0, fm, mo, q)
+        return Terms(h=(hx, hy, hz), hdot0=(gx, gy, gz), inertia_shift=shift,
+                     torque_shift=(u0 + _dot(kq0, w), u1 + _dot(kq1, w), u2 + _dot(kq2, w)),
+                     torque_shift_m=(um0 + _dot(kq0, wm), um1 + _dot(kq1, wm),
+                                     um2 + _dot(kq2, wm)), back=self._back_substitute)
+
+    def momentum(self, inst, y):
+        """h = Σ m_k ρ_k × ṡ_k (N·m·s, stack axes) alone, for outputs (after adjust)."""
+        m, _, rho, v = self._cache
+        h = ZERO
+        for mk, r, vk in zip(m, rho, v):
+            h = _add(h, _scale(mk, cross(r, vk)))
+        return h
+
+    def _back_substitute(self, w_dot, scale, impulse=False):
+        """a = B⁻¹ (f − R ω̇) for the ω̇ just solved (or jumps for an impulse)."""
+        rows, f0, fm, mo, q = self._back
+        wx, wy, wz = w_dot
+        ys = [(0.0 if impulse else a0) + scale * am - (r[0] * wx + r[1] * wy + r[2] * wz)
+              for a0, am, r in zip(f0, fm, rows)]
+        sx = sy = sz = 0.0
+        for mk, (ex, ey, ez), yi in zip(mo, self.axes, ys):
+            sx += mk * yi * ex
+            sy += mk * yi * ey
+            sz += mk * yi * ez
+        qx, qy, qz = sym_times(q, (sx, sy, sz))
+        return [yi + ex * qx + ey * qy + ez * qz for yi, (ex, ey, ez) in zip(ys, self.axes)]
 
     def derivative(self, y, accelerations):
         return tuple(y[self.n:]) + tuple(accelerations)
@@ -369,6 +513,13 @@ class Coupling:
         """Each effector's Terms at the adjusted inst."""
         return [e.terms(inst, ye) for e, ye in zip(self.effectors, self.split(y))]
 
+    def internal(self, inst, y):
+        """Σ h_e (N·m·s, stack axes) at the adjusted inst, without the equations' terms."""
+        h = ZERO
+        for e, ye in zip(self.effectors, self.split(y)):
+            h = _add(h, e.momentum(inst, ye))
+        return h
+
     def momentum(self, inst, terms):
         """H (3-tuple, N·m·s) about C, stack axes."""
         h = sym_times(inst.inertia, inst.omega)
@@ -377,69 +528,36 @@ class Coupling:
         return h
 
     def accelerations(self, inst, terms, torque):
-        """(ω̇, [a_e]) from the coupled rows."""
-        w = inst.omega
-        rot = _sub(_sub(tuple(torque), sym_times(inst.inertia_rate, w)),
-                   cross(w, self.momentum(inst, terms)))
+        """(ω̇, [a_e]) from the hub's reduced rows, then each effector's back-substitution."""
+        wx, wy, wz = inst.omega
+        mddot = inst.mddot
+        i = inst.inertia
+        hx = i[0] * wx + i[3] * wy + i[4] * wz
+        hy = i[3] * wx + i[1] * wy + i[5] * wz
+        hz = i[4] * wx + i[5] * wy + i[2] * wz
+        d = inst.inertia_rate
+        rx = torque[0] - (d[0] * wx + d[3] * wy + d[4] * wz)
+        ry = torque[1] - (d[3] * wx + d[1] * wy + d[5] * wz)
+        rz = torque[2] - (d[4] * wx + d[5] * wy + d[2] * wz)
         for t in terms:
-            rot = _sub(rot, _add(t.hdot0, _scale(inst.mddot, t.hdot_m)))
-        rhs = list(rot)
-        for t in terms:
-            rhs += [f + inst.mddot * g for f, g in zip(t.force0, t.force_m)]
-        return self._solve(inst, terms, rhs)
+            h, g, gm, u, um = t.h, t.hdot0, t.hdot_m, t.torque_shift, t.torque_shift_m
+            hx, hy, hz = hx + h[0], hy + h[1], hz + h[2]
+            rx -= g[0] + u[0] + mddot * (gm[0] + um[0])
+            ry -= g[1] + u[1] + mddot * (gm[1] + um[1])
+            rz -= g[2] + u[2] + mddot * (gm[2] + um[2])
+        rot = (rx - (wy * hz - wz * hy), ry - (wz * hx - wx * hz), rz - (wx * hy - wy * hx))
+        w_dot = sym_times(inverse6(self._reduced(inst, terms)), rot)
+        return w_dot, [t.back(w_dot, mddot) if t.back else () for t in terms]
 
     def impulse(self, inst, terms, jump):
         """(Δω, [Δ rates]) for a step of jump kg/s in ṁ: the m̈ columns integrated over it."""
         rot = ZERO
         for t in terms:
-            rot = _sub(rot, _scale(jump, t.hdot_m))
-        rhs = list(rot)
-        for t in terms:
-            rhs += [jump * g for g in t.force_m]
-        return self._solve(inst, terms, rhs)
+            rot = _sub(rot, _scale(jump, _add(t.hdot_m, t.torque_shift_m)))
+        d_omega = sym_times(inverse6(self._reduced(inst, terms)), rot)
+        return d_omega, [t.back(d_omega, jump, True) if t.back else () for t in terms]
 
-    def _solve(self, inst, terms, rhs):
-        cols = [g for t in terms for g in t.coupling]
-        n = len(cols)
-        a = [list(r) for r in rows6(inst.inertia)]
-        for r in range(3):
-            a[r] += [g[r] for g in cols]
-        i = 0
-        for t in terms:
-            for row, g in zip(t.block, t.rows):
-                a.append(list(g) + [0.0] * i + list(row) + [0.0] * (n - i - len(row)))
-            i += len(t.block)
-        x = solve_small(a, rhs)
-        out, i = [], 3
-        for t in terms:
-            k = len(t.coupling)
-            out.append(x[i:i + k])
-            i += k
-        return tuple(x[:3]), out
-
-
-def solve_small(a, b):
-    """x with a x = b for a small dense system (lists; a is overwritten): a mass matrix with
-    rows scaled by positive numbers, on which Gaussian elimination needs no pivoting."""
-    n = len(b)
-    b = list(b)
-    for c in range(n):
-        pivot = a[c]
-        d = pivot[c]
-        if not d > 0.0:
-            raise ZeroDivisionError('the coupled mass matrix is not positive definite')
-        for r in range(c + 1, n):
-            row = a[r]
-            f = row[c] / d
-            if f:
-                for k in range(c + 1, n):
-                    row[k] -= f * pivot[k]
-                b[r] -= f * b[c]
-    x = [0.0] * n
-    for r in range(n - 1, -1, -1):
-        row = a[r]
-        acc = b[r]
-        for k in range(r + 1, n):
-            acc -= row[k] * x[k]
-        x[r] = acc / row[r]
-    return x
+    @staticmethod
+    def _reduced(inst, terms):
+        """I_C − Σ G B⁻¹ R: the hub's inertia with the effectors' own motion eliminated."""
+        return _lin6((1.0, inst.inertia), *((-1.0, t.inertia_shift) for t in terms))

@@ -539,10 +539,8 @@ class Simulator:
         if not self._fast:
             inst = self._instant(state, rate, 0.0)
             self._coupling.adjust(inst, y)
-            terms = self._coupling.terms(inst, y)
             inertia, inertia_rate, com = _rows(inst.inertia), _rows(inst.inertia_rate), inst.com
-            for part in terms:
-                internal = tuple(a + b for a, b in zip(internal, part.h))
+            internal = self._coupling.internal(inst, y)
             if self.line is not None:
                 line = tuple(rate * c for c in self.line.lever(com))
             if self.slosh is not None:
