@@ -36,6 +36,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/bench_dynamics.py
 	$(BIN)/python bench/bench_environment.py
+	$(BIN)/python bench/bench_effectors.py
 	$(BIN)/python bench/bench_node.py
 
 clean:

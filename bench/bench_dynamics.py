@@ -7,11 +7,13 @@ Cases (issue #2):
    Simulator.step() as sim_node calls it;
 2. the same equations as a naive NumPy RK4 (small arrays, np.linalg.solve, mass properties
    re-summed and İ by finite difference in every derivative): the baseline, same run;
-3. adaptive DOP853 to rtol 1e-10, torque-free, the full trmm_100 transfer (17 800 s).
+3. adaptive DOP853 at the default rtol 1e-11, torque-free (no orbit), the full trmm_100
+   transfer (17 800 s).
 
 Usage: python bench/bench_dynamics.py [--repeats N]
 """
 import argparse
+import dataclasses
 import pathlib
 import statistics
 import sys
@@ -65,10 +67,13 @@ def naive_numpy(duration=300.0, dt=0.01):
 
 
 def adaptive_trmm():
+    """The full trmm_100 transfer without its orbit and environment, default tolerances."""
     scenario = load_scenario('trmm_100')
+    scenario = dataclasses.replace(scenario, orbit=None, environment=type(
+        scenario.environment)(), attitude=dataclasses.replace(scenario.attitude, frame='eci'))
     sim = Simulator(scenario)
     start = time.perf_counter()
-    tr = sim.advance(17800.0, 17800.0, rtol=1e-10)
+    tr = sim.advance(17800.0, 17800.0)
     return time.perf_counter() - start, tr
 
 
@@ -93,7 +98,8 @@ def main():
           f'{statistics.median(walls):.3f} s | {best:.0f} / {median:.0f} | '
           f'{median / naive_rate:.0f}x the naive baseline |')
     print(f'| naive NumPy RK4 (baseline), 30 s | {naive_wall:.3f} s | {naive_rate:.1f} | 1x |')
-    print(f'| DOP853 rtol 1e-10, trmm_100 full transfer (17 800 s) | {min(adaptive_walls):.3f} s'
+    print(f'| DOP853 rtol 1e-11, torque-free trmm_100 full transfer (17 800 s) | '
+          f'{min(adaptive_walls):.3f} s'
           f' / {statistics.median(adaptive_walls):.3f} s | '
           f'{17800 / min(adaptive_walls):.0f} / {17800 / statistics.median(adaptive_walls):.0f}'
           ' | |')

@@ -28,6 +28,7 @@ from refuel_ros.scenario import load_scenario  # noqa: E402
 def per_source(name, repeats=5000):
     sim = Simulator(load_scenario(name))
     env = sim.environment
+    env.dipole = (0.0, 10.0, 0.0)  # A·m²: the mission files carry none (issue 10's magnetic)
     s = sim._state
     args = (0.0, s[8:11], s[11:14], quat_rows(s[:4]), sim.sample().inertia, (0.0, 0.0, 0.0))
     out = {}

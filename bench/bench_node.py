@@ -6,7 +6,8 @@
 2. real time at 100 Hz and 1 kHz: lateness of each step against its steady-clock schedule;
 3. lockstep with an echo controller in another process: latency from publishing state k to
    receiving the torque that answers it, and lockstep steps/s;
-4. resident memory after 10 minutes of sim time (60 000 steps at 100 Hz).
+4. resident memory after 10 minutes of sim time (60 000 steps at 100 Hz);
+5. (issue 10) flat out with slosh in both tanks, against the same scenario without.
 
 Usage: python bench/bench_node.py            (the roles below are its own child processes)
 """
@@ -66,6 +67,22 @@ def torque_free_scenario():
     data = yaml.safe_load(open(load_scenario('oe_astro_nextsat').source))
     data['environment'] = {}
     path = os.path.join(tempfile.mkdtemp(), 'torque_free.yaml')
+    with open(path, 'w') as f:
+        yaml.safe_dump(data, f)
+    return path
+
+
+def slosh_scenario(free):
+    """The torque-free scenario with lateral slosh in both tanks (4 slosh axes, issue 10)."""
+    import tempfile
+
+    import yaml
+    data = yaml.safe_load(open(free))
+    data['name'] = 'torque_free_slosh'
+    for tank in data['tanks']:
+        tank['slosh'] = {'mass_fraction': 0.3, 'frequency_hz': 0.2, 'damping_ratio': 0.01,
+                         'axes': ['y', 'z']}
+    path = os.path.join(tempfile.mkdtemp(), 'torque_free_slosh.yaml')
     with open(path, 'w') as f:
         yaml.safe_dump(data, f)
     return path
@@ -181,9 +198,18 @@ def main():
               f'({20000 / wall / bare:.2f}x the baseline) |')
         free = torque_free_scenario()
         free_bare = bare_simulator_rate(free)
-        _, wall = run_node(20000, real_time_factor=0.0, scenario=free, **quiet)
-        print(f'| same, environment off (torque-free oe_astro_nextsat) | {20000 / wall:.0f} '
-              f'steps/s ({20000 / wall / free_bare:.2f}x its baseline of {free_bare:.0f}) |')
+        _, free_wall = run_node(20000, real_time_factor=0.0, scenario=free, **quiet)
+        print(f'| same, environment off (torque-free oe_astro_nextsat) | '
+              f'{20000 / free_wall:.0f} steps/s ({20000 / free_wall / free_bare:.2f}x its '
+              f'baseline of {free_bare:.0f}) |')
+
+        slosh = slosh_scenario(free)
+        slosh_bare = bare_simulator_rate(slosh)
+        _, wall = run_node(20000, real_time_factor=0.0, scenario=slosh, **quiet)
+        free_rate = 20000 / free_wall
+        print(f'| same, with slosh in both tanks (4 axes, refuel/slosh) | {20000 / wall:.0f} '
+              f'steps/s ({20000 / wall / free_rate:.2f}x the node without slosh; '
+              f'{20000 / wall / slosh_bare:.2f}x its baseline of {slosh_bare:.0f}) |')
 
         sub = child('subscriber')
         wait_for_peer('refuel/attitude')

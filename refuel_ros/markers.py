@@ -8,7 +8,7 @@ viewers render in float32, where shapes 7e6 m from the origin jitter by metres.
 
 Namespaces (one marker id each unless said): ``bodies`` (each dry structure as its shape,
 semi-transparent), ``tanks`` (a sphere per tank, red empty -> green full, scaled by fill),
-``com``, ``transfer_line`` (donor to receiver, cyan while flowing), ``omega``,
+``com``, ``transfer_line`` (its waypoints, donor to receiver, cyan while flowing), ``omega``,
 ``angular_momentum``, ``torque_total`` (arrows of fixed length from the COM: directions; the
 magnitudes are in ``legend``, a text marker above the stack).
 """
@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from .dynamics.rotation import quat_rows
+from .dynamics.stack import transfer_path
 from .messages import stamps_ns, xyz_fields
 
 MARKERS = 'refuel/markers'
@@ -48,6 +49,7 @@ class MarkerBuilder:
         self.donor = scenario.tank_index(tr.source)
         self.receiver = scenario.tank_index(tr.target)
         self.extent = _extent(scenario)
+        self.path = transfer_path(scenario)  # the line's waypoints, donor to receiver
         e = self.extent
         self.array = types[MARKERS_TYPE](markers=(
             [self._body(i, b) for i, b in enumerate(scenario.bodies)]
@@ -55,7 +57,7 @@ class MarkerBuilder:
                for i in range(len(scenario.tanks))]
             + [self._marker('com', 0, SPHERE, scale=(0.05 * e,) * 3, rgba=(1.0, 0.9, 0.1, 1.0)),
                self._marker('transfer_line', 0, LINE_STRIP, scale=(0.02 * e, 0.0, 0.0),
-                            points=2)]
+                            points=len(self.path))]
             + [self._marker(name, 0, ARROW, scale=(0.03 * e, 0.06 * e, 0.075 * e),
                             rgba=colour + (1.0,), points=2) for name, colour, _ in ARROWS]
             + [self._marker('legend', 0, TEXT, scale=(0.0, 0.0, 0.08 * e),
@@ -115,8 +117,8 @@ class MarkerBuilder:
         flowing = tr.flow_rate != 0.0
         for a, on, off in (('r', 0.1, 0.5), ('g', 0.9, 0.5), ('b', 0.9, 0.5), ('a', 1.0, 0.6)):
             out[f'markers[{k}].color.{a}'] = np.where(flowing, on, off)
-        out.update(xyz_fields(f'markers[{k}].points[0]', tanks[self.donor]))
-        out.update(xyz_fields(f'markers[{k}].points[1]', tanks[self.receiver]))
+        for i, point in enumerate(self.path):
+            out.update(xyz_fields(f'markers[{k}].points[{i}]', place(point)))
         k += 1
         vectors = {'omega': eci(tr.omega), 'angular_momentum': tr.angular_momentum,
                    'torque_total': eci(tr.torques['total'])}

@@ -218,7 +218,12 @@ class Simulator:
         """(ṁ at t, m̈, end of this constant-m̈ piece) with the tank limits applied."""
         t0, r0, r1 = self._ramp
         raw, slope, end = r1, 0.0, math.inf
-        if self.ramp_s > 0.0 and t < t0 + self.ramp_s and r0 != r1:
+        if self.ramp_s <= 0.0:  # the common case, a few comparisons per step
+            limits = self.limits
+            if (r1 > 0.0 and x >= limits.high) or (r1 < 0.0 and x <= limits.low):
+                return 0.0, 0.0, end
+            return r1, 0.0, end
+        if t < t0 + self.ramp_s and r0 != r1:
             raw, slope, end = self._raw(t), (r1 - r0) / self.ramp_s, t0 + self.ramp_s
         up = raw > 0.0 or (raw == 0.0 and slope > 0.0)
         down = raw < 0.0 or (raw == 0.0 and slope < 0.0)
