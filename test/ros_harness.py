@@ -25,7 +25,7 @@ class Harness:
         self.received = {}
         types = RclpyTypes()
         sources = ('mass_flow', 'control') + SOURCES + ('total',)
-        for topic, msgtype in output_topics(sources).items():
+        for topic, msgtype in output_topics(sources, slosh=True).items():
             self._listen(topic, types[msgtype])
         self._listen('/diagnostics', types['diagnostic_msgs/msg/DiagnosticArray'])
         params.setdefault('name_check_s', 0.0)  # each test has a domain of its own

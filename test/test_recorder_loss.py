@@ -153,9 +153,9 @@ def _compare(live, lossless):
     custom = yaml.safe_load(open(live.path / 'metadata.yaml'))[
         'rosbag2_bagfile_information']['custom_data']
     for topic in live.topics:
-        if topic in ('/refuel/transfer', '/refuel/markers') or not topic.startswith(
-                '/refuel/') and topic != '/clock':
-            continue  # transfer has no header stamp; markers go at a wall rate; diagnostics 1 Hz
+        if topic in ('/refuel/transfer', '/refuel/energy', '/refuel/markers') or \
+                not topic.startswith('/refuel/') and topic != '/clock':
+            continue  # transfer and energy have no header stamp; markers go at a wall rate
         got = set(_stamps(live, topic))
         first, last = min(got), max(got)
         assert last - first >= 0.9 * STEPS * STEP_NS, topic  # most of the run was recorded
