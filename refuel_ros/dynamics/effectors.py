@@ -28,32 +28,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .eom import inverse6
+from .vec import ZERO, add as _add, cross, dot as _dot, scale as _scale, sub as _sub
 
-ZERO = (0.0, 0.0, 0.0)
 # Plain floats and tuples throughout, as in eom.py: on 3-vectors numpy's call overhead costs
 # more than the arithmetic (np.cross alone took 90 µs), and this runs four times per RK4 step.
 # Symmetric tensors are 6-tuples (xx, yy, zz, xy, xz, yz).
-
-
-def _add(a, b):
-    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
-
-
-def _sub(a, b):
-    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
-
-
-def _scale(k, a):
-    return (k * a[0], k * a[1], k * a[2])
-
-
-def _dot(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-def cross(a, b):
-    """a × b of 3-sequences, as a tuple."""
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 def sym_times(s, v):

@@ -1,5 +1,5 @@
 """Atmospheric drag on the facet model (PHYSICS.md §3.2; NASA 42 AeroFrcTrq)."""
-from .vec import ZERO, cross, norm, sub
+from ..dynamics.vec import ZERO, cross, norm, sub
 
 
 def drag_force_torque(density, v_rel, facets, com, cd):

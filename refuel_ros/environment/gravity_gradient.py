@@ -1,5 +1,5 @@
 """Gravity-gradient torque (PHYSICS.md §3.1; NASA 42 GravGradFrcTrq; Harris & Lyle SP-8024)."""
-from .vec import cross, dot
+from ..dynamics.vec import cross, dot
 
 
 def gravity_gradient_torque(mu, r_body, inertia):

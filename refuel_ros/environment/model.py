@@ -17,7 +17,7 @@ from .srp import srp_force_torque
 from .sun import (
     AU, SOLAR_PRESSURE_1AU, cone_angles, cylinder_boundary, in_shadow, julian_date,
     sun_position, sunlit_fraction)
-from .vec import ZERO
+from ..dynamics.vec import ZERO
 
 SOURCES = ('gravity_gradient', 'drag', 'srp', 'plume', 'magnetic')
 

@@ -9,7 +9,7 @@ flow, firing windows ((t_start, t_end), ...) in sim seconds.
 """
 import math
 
-from .vec import ZERO, add, cross, dot, norm, scale, sub
+from ..dynamics.vec import ZERO, add, cross, dot, norm, scale, sub
 
 
 def firing(thruster, t):

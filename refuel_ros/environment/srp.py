@@ -1,5 +1,5 @@
 """Solar radiation pressure on the facet model (PHYSICS.md §3.3; NASA 42 SolPressFrcTrq)."""
-from .vec import ZERO
+from ..dynamics.vec import ZERO
 
 
 def srp_force_torque(pressure, sun_body, facets, com):

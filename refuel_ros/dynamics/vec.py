@@ -1,4 +1,5 @@
-"""3-vector helpers on float tuples (inside the integrator numpy's call overhead dominates)."""
+"""3-vector helpers on float tuples (inside the integrator numpy's call overhead dominates);
+shared by the dynamics core and the environment models."""
 
 
 def add(a, b):
