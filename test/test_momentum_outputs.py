@@ -38,6 +38,12 @@ def test_offline_log_carries_total_momentum_energy_and_slosh(tmp_path):
     assert slosh.labels == sim.slosh_labels
     assert np.array_equal(slosh.fields['data'], tr.slosh)
     assert np.abs(tr.slosh[:, :4]).max() > 1e-3
+    from refuel_ros.analysis.plots import run_figures
+    figures = {f.name: f for f in run_figures(arrays)}
+    assert [len(p.series) for p in figures['slosh'].panels] == [4, 4]
+    assert figures['slosh'].panels[0].series[0].label == 'donor.y.displacement_m'.rsplit(
+        '.', 1)[0]
+    assert 'momentum_energy' in figures
 
 
 @pytest.mark.ros

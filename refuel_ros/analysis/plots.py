@@ -97,7 +97,37 @@ def run_figures(arrays):
             Panel('fuel (kg)', [Series('donor', transfer.t, data[:, 0]),
                                 Series('receiver', transfer.t, data[:, 1])]),
             Panel('flow rate (kg/s)', [Series('applied', transfer.t, data[:, 2])])]))
+    figures += _momentum_figures(arrays)
     return figures
+
+
+def _momentum_figures(arrays):
+    """Total angular momentum and energy (issue 10), and the slosh masses when there are."""
+    out = []
+    momentum, energy = find(arrays, 'refuel/angular_momentum'), find(arrays, 'refuel/energy')
+    if momentum is not None and energy is not None:
+        h = momentum.fields['vector']
+        e = energy.fields['data']
+        out.append(Figure('momentum_energy', 'Total angular momentum about the COM (eci) and '
+                          'energy', [
+                              Panel('H (N·m·s)', [Series(f'H{a}', momentum.t, h[:, i])
+                                                  for i, a in enumerate('xyz')]),
+                              Panel('|H| (N·m·s)', [Series('|H|', momentum.t,
+                                                           np.linalg.norm(h, axis=1))]),
+                              Panel('energy (J)', [Series('kinetic + slosh springs', energy.t,
+                                                          e[:, 0] + e[:, 2]),
+                                                   Series('½ ωᵀIω', energy.t, e[:, 1])])]))
+    slosh = find(arrays, 'refuel/slosh')
+    if slosh is not None and slosh.labels:
+        n = len(slosh.labels) // 2
+        names = [label.rsplit('.', 1)[0] for label in slosh.labels[:n]]
+        d = slosh.fields['data']
+        out.append(Figure('slosh', 'Slosh masses, along their axes (stack)', [
+            Panel('displacement (m)', [Series(name, slosh.t, d[:, i])
+                                       for i, name in enumerate(names)]),
+            Panel('rate (m/s)', [Series(name, slosh.t, d[:, n + i])
+                                 for i, name in enumerate(names)])]))
+    return out
 
 
 def overlap(a, b):
