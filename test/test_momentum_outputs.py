@@ -67,3 +67,18 @@ def test_node_publishes_constant_total_momentum_and_labelled_slosh(harness, tmp_
     stamps = [m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec
               for m in h.received['refuel/angular_momentum']]
     assert stamps == [round(k * 1e7) for k in range(101)]
+
+
+@pytest.mark.ros
+def test_node_diagnostics_report_momentum_line_and_slosh(harness, tmp_path):
+    path = tmp_path / 'effects.yaml'
+    path.write_text(yaml.safe_dump(yaml.safe_load(_effects().text)))
+    h = harness(scenario=str(path), real_time_factor=0.0, duration_s=0.2)
+    h.spin_until(lambda: h.node.done)
+    h.node._publish_diagnostics()
+    values = {kv.key: kv.value for kv in h.node.last_status.values}
+    sample = h.node.sim.sample()
+    assert float(values['angular_momentum_nms']) == pytest.approx(
+        np.linalg.norm(sample.angular_momentum), rel=1e-8)
+    assert float(values['line_momentum_nms']) > 0.0
+    assert 'slosh_peak_displacement_m' in values

@@ -471,6 +471,17 @@ class SimNode(Node):
     def _at_end(self):
         return self.duration > 0.0 and self.sim.t >= self.duration - 1e-9
 
+    def _momentum_values(self):
+        """|H| of the whole system and the internal parts (line, slosh) for /diagnostics."""
+        sample = self.sim.sample()
+        out = {'angular_momentum_nms': f'{math.hypot(*sample.angular_momentum):.9g}'}
+        if self.sim.line is not None:
+            out['line_momentum_nms'] = f'{math.hypot(*sample.line_momentum):.6g}'
+        if self.sim.slosh is not None:
+            n = self.sim.slosh.n
+            out['slosh_peak_displacement_m'] = f'{max(map(abs, sample.slosh[:n])):.6g}'
+        return out
+
     def _publish(self, sample):
         """Publish one step's outputs; record them all first, so that a signal landing
         mid-publish (rcl then raises) never leaves a step half-recorded. When recording, the
@@ -559,6 +570,7 @@ class SimNode(Node):
             'clock_topic': clock_topic, 'clock_publishers': clocks,
         }
         values.update({f'fuel_{n}_kg': f'{f:.6f}' for n, f in zip(self.sim.tank_names, fuel)})
+        values.update(self._momentum_values())
         for reason in REJECTIONS:
             values[f'rejected_{reason}'] = self.commands.rejected[reason]
         values.update(self.commands.adjusted)
