@@ -118,8 +118,9 @@ def summary(scenario, sim, tr, wall):
     ]
     if sim.line is not None:
         peak = np.linalg.norm(tr.line_momentum, axis=1).max()
-        lines.append(f'line h_rel    peak {peak:.6g} N m s (the line misses the COM: the '
-                     'propellant in it carries momentum, included in H)')
+        lines.append(f'line h_rel    peak {peak:.6g} N m s ' + (
+            '(the line misses the COM: the propellant in it carries momentum, included in H)'
+            if peak > 0.0 else '(nothing flowed)'))
     if sim.slosh is not None:
         n = sim.slosh.n
         lines.append(f'slosh         peak displacement {np.abs(tr.slosh[:, :n]).max():.3g} m, '
@@ -127,6 +128,8 @@ def summary(scenario, sim, tr, wall):
                      f'{tr.kinetic_energy[-1] + tr.potential_energy[-1]:.6g} J')
     for t, reason in sim.events:
         lines.append(f'flow stopped  at t = {t:.3f} s: {reason}')
+    if not sim.events and sim.flow_stop_reason and not tr.flow_rate.any():
+        lines.append(f'no flow       {sim.flow_stop_reason} from the start')
     for t, what in sim.shadow_events:
         lines.append(f'shadow        at t = {t:.3f} s: {what}')
     return '\n'.join(lines)
@@ -147,6 +150,11 @@ def cmd_simulate(args):
         raise RefuelError(f'{args.out}: already exists; choose a new log directory')
     duration = args.duration if args.duration is not None else default_duration(scenario)
     check_run(duration, args.rate, args.step, args.rtol)
+    if args.step:
+        from .dynamics.stack import slosh_step_problem
+        problem = slosh_step_problem(scenario, args.step)
+        if problem:
+            print(f'refuel: warning: {problem} (--step)', file=sys.stderr)
     sim = Simulator(scenario)
     progress = Progress('simulating')
     start = time.monotonic()

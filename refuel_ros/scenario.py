@@ -38,6 +38,7 @@ RATE_MAX = 20.0  # rad/s per axis of the initial angular velocity (about 190 rpm
 FLOW_MAX = 1e4  # kg/s (a Saturn V F-1 engine burned 2.6e3 kg/s)
 THRUST_MAX = 1e7  # N
 TIME_MAX = 1e9  # s, thruster schedule times (31 years)
+RAMP_MIN = 1e-3  # s: transfer.ramp_s below this is a step (0), not a ramp
 DIPOLE_MAX = 1e6  # A·m² (spacecraft carry 1 to 1e3; magnetorquers of large ones 1e4)
 AREA_PER_MASS_MAX = 1e3  # m²/kg of a body's largest face (solar sails flown: 3 to 15 m²/kg)
 # Loading: a scenario is a small hand-written file.
@@ -375,6 +376,10 @@ def _bodies(top):
         orientation = _orientation(sec.section('orientation', None))
         panels = tuple(_panel(p) for p in sec.items('panels')) if 'panels' in sec.data else ()
         sec.raw('panels', None)
+        names = [p.name for p in panels]
+        if len(set(names)) != len(names):
+            sec.fail(f'duplicate panel name {next(n for n in names if names.count(n) > 1)!r}',
+                     'panels')
         if _largest_face(shape) > AREA_PER_MASS_MAX * mass:
             sec.fail(f'{_largest_face(shape):.3g} m² of face for {mass:g} kg is '
                      f'{_largest_face(shape) / mass:.3g} m²/kg; at most {AREA_PER_MASS_MAX:g} '
@@ -573,6 +578,9 @@ def _transfer(top, tanks):
     line = tuple(points.vector(i) for i in range(len(line)))
     line_mass = sec.number('line_mass', 0.0, low=0.0, high=MASS_RANGE[1], unit='kg')
     ramp_s = sec.number('ramp_s', 0.0, low=0.0, high=TIME_MAX, unit='s')
+    if 0.0 < ramp_s < RAMP_MIN:
+        sec.fail(f'must be 0 (a step) or at least {RAMP_MIN:g} s, got {ramp_s:g}: a shorter '
+                 'ramp is a step that the integrator would have to resolve', 'ramp_s')
     sec.done()
     return Transfer(source, target, rate, max_rate, min_rate, amount, line, line_mass, ramp_s)
 

@@ -7,6 +7,7 @@ nutates more and more; without slosh its nutation stays put).
 """
 import numpy as np
 import pytest
+import yaml
 
 from refuel_ros.dynamics import Simulator
 from refuel_ros.dynamics.rotation import quat_to_matrix
@@ -207,3 +208,47 @@ def test_slosh_outputs_are_labelled_per_tank_and_axis():
 def test_bad_slosh_blocks_are_rejected_with_the_key(slosh, problem):
     with pytest.raises(ScenarioError, match=problem):
         _stack(slosh)
+
+
+def test_a_slosh_mass_that_leaves_its_tank_stops_the_run_with_the_reason():
+    """A 1e-4 Hz slosh mass on a tumbling stack is flung out: the run stops once it is past
+    its tank (the host box's half diagonal here), naming the tank; nothing silent."""
+    from refuel_ros.errors import SimulationError
+    sim = Simulator(_stack({'mass_fraction': 0.3, 'frequency_hz': 1e-4, 'axes': ['y', 'z']},
+                           omega=(0.0, 0.05, 0.3)))
+    reach = sim.slosh.masses[0].reach
+    assert reach == pytest.approx(0.5 * np.sqrt(3 * B_EDGE ** 2))
+    with pytest.raises(SimulationError, match="slosh mass of tank 'receiver'.*out of the tank"):
+        sim.advance(3000.0, 10.0)
+    s, _ = sim.slosh.displacements(sim.slosh_state)
+    assert np.linalg.norm(s[0]) <= reach  # the last good state is kept
+
+
+def test_fixed_steps_too_long_for_the_slosh_mode_are_named(tmp_path):
+    """refuel simulate --step warns with the steps per period (sim_node does at start)."""
+    import subprocess
+    import sys
+    path = tmp_path / 'fast.yaml'
+    path.write_text(yaml.safe_dump(yaml.safe_load(_stack(
+        {'mass_fraction': 0.3, 'frequency_hz': 10.0, 'axes': ['y']}).text)))
+    proc = subprocess.run([sys.executable, '-m', 'refuel_ros', 'simulate', str(path),
+                           '--duration', '1', '--step', '0.01'], capture_output=True,
+                          text=True, timeout=120)
+    assert 'slosh at 10 Hz gets 10.0 steps per period' in proc.stderr
+    assert 'Traceback' not in proc.stderr
+
+
+def test_duplicate_panel_names_and_tiny_ramps_are_rejected():
+    import yaml as _yaml
+    from refuel_ros.scenario import scenario_from_dict as load
+    data = _yaml.safe_load(_stack(None).text)
+    data['tanks'][1].pop('slosh')
+    panel = {'name': 'wing', 'size': [1.0, 1.0], 'normal': [0, 0, 1], 'position': [2, 1, 0],
+             'mass': 5.0}
+    data['bodies'][1]['panels'] = [panel, dict(panel)]
+    with pytest.raises(ScenarioError, match="duplicate panel name 'wing'"):
+        load(data)
+    data['bodies'][1].pop('panels')
+    data['transfer']['ramp_s'] = 1e-200
+    with pytest.raises(ScenarioError, match='ramp_s: must be 0 .a step. or at least'):
+        load(data)

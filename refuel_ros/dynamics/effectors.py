@@ -152,7 +152,8 @@ class TransferLine:
 @dataclass(frozen=True)
 class SloshMass:
     """One tank's slosh mass: tank index, mass fraction of its fuel, natural frequency (rad/s),
-    damping ratio, centroid p (m, stack) and unit axes (n, 3) it moves along."""
+    damping ratio, centroid p (m, stack), unit axes (n, 3) it moves along, and the distance
+    (m) from the centroid at which it has left its tank (the model then no longer holds)."""
 
     tank: int
     fraction: float
@@ -160,6 +161,7 @@ class SloshMass:
     zeta: float
     centroid: tuple
     axes: tuple
+    reach: float = float('inf')
 
 
 class Slosh:

@@ -37,7 +37,7 @@ ZERO = (0.0, 0.0, 0.0)
 # integrate into overflow (or, adaptively, shrink its step for ever).
 OMEGA_LIMIT = 1e3  # rad/s, any axis (about 10 000 rpm)
 ORBIT_RADIUS_MAX = 1e9  # m (the Moon is at 3.8e8)
-SLOSH_LIMIT = 1e3  # m: a slosh mass this far from its tank has left the model
+SLOSH_LIMIT = 1e3  # m/s: a slosh rate for set_state beyond any tank's (the reach is per tank)
 # DOP853 defaults: one advance over a full transfer keeps the torque-free H drift below 1e-10
 # relative however the run is chunked (3e-11 measured over every mission case; 1e-10 gave 4e-10).
 RTOL, ATOL = 1e-11, 1e-14
@@ -180,8 +180,9 @@ class Simulator:
         effector = self._state[self._eff:]
         if slosh is not None:
             effector = _finite_vector(slosh, 'slosh state', len(self.slosh_labels))
-            if max(map(abs, effector), default=0.0) > SLOSH_LIMIT:
-                raise InputError(f'slosh state beyond {SLOSH_LIMIT:g} m or m/s')
+            problem = self._out_of_bounds(self._state[:self._eff] + effector)
+            if problem or max(map(abs, effector), default=0.0) > SLOSH_LIMIT:
+                raise InputError(f'slosh state {list(effector)}: {problem or "too fast"}')
         self._state = tuple((q / np.linalg.norm(q)).tolist()) + tuple(w) + (x,) \
             + self._state[8:self._eff] + tuple(effector)
 
@@ -496,10 +497,15 @@ class Simulator:
             if r > ORBIT_RADIUS_MAX:
                 return f'the orbit left for deep space (|r| = {r:.3g} m)'
         if self.slosh is not None:
-            n = self.slosh.n
-            far = max(abs(c) for c in state[self._eff:self._eff + n])
-            if far > SLOSH_LIMIT:
-                return f'a slosh mass moved {far:.3g} m from its tank centroid'
+            s, _ = self.slosh.displacements(state[self._eff:])
+            for (sx, sy, sz), mass in zip(s, self.slosh.masses):
+                far = math.sqrt(sx * sx + sy * sy + sz * sz)
+                if far > mass.reach:
+                    return (f'the slosh mass of tank {self.tank_names[mass.tank]!r} moved '
+                            f'{far:.4g} m from the tank centroid, out of the tank '
+                            f'({mass.reach:.4g} m): the spring-mass model no longer holds (a '
+                            'frequency too low for the rates, or a fixed step too long for the '
+                            'frequency)')
         return None
 
     def _stop(self, problem, t):

@@ -76,8 +76,37 @@ def line_parts(scenario):
 def slosh_masses(scenario):
     """SloshMass per tank with a ``slosh`` block, in tank order."""
     return tuple(SloshMass(i, t.slosh.mass_fraction, 2.0 * math.pi * t.slosh.frequency_hz,
-                           t.slosh.damping_ratio, t.position, t.slosh.axes)
+                           t.slosh.damping_ratio, t.position, t.slosh.axes,
+                           tank_reach(t, scenario.bodies))
                  for i, t in enumerate(scenario.tanks) if t.slosh is not None)
+
+
+def tank_reach(tank, bodies):
+    """How far (m) propellant can be from a tank's centroid: a sphere's radius, else the half
+    diagonal of the host body's shape (a point tank in a point body: 1 m)."""
+    if tank.model == 'sphere':
+        return tank.radius
+    shape = next(b for b in bodies if b.name == tank.body).shape
+    if shape.kind == 'box':
+        return 0.5 * math.sqrt(sum(c * c for c in shape.size))
+    if shape.kind == 'cylinder':
+        return math.hypot(shape.radius, 0.5 * shape.length)
+    return 1.0
+
+
+def slosh_step_problem(scenario, dt):
+    """Why fixed steps of dt (s) cannot follow the scenario's fastest slosh mode, or None:
+    RK4 wants SLOSH_STEPS_MIN steps per period (it goes unstable below 2.2)."""
+    fastest = max((t.slosh.frequency_hz for t in scenario.tanks if t.slosh), default=0.0)
+    if fastest * dt * SLOSH_STEPS_MIN <= 1.0:
+        return None
+    return (f'slosh at {fastest:g} Hz gets {1.0 / (fastest * dt):.1f} steps per period with '
+            f'steps of {dt:g} s: RK4 needs at least {SLOSH_STEPS_MIN} for a faithful swing '
+            f'(and goes unstable below 2.2); use steps of {1.0 / (SLOSH_STEPS_MIN * fastest):g} '
+            's or less')
+
+
+SLOSH_STEPS_MIN = 20  # fixed steps per slosh period below which a run is warned
 
 
 def slosh_labels(scenario):

@@ -32,6 +32,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from ..commands import Commands, REJECTIONS
 from ..dynamics import Simulator
+from ..dynamics.stack import slosh_step_problem
 from ..errors import LogWriteError, RefuelError, fold
 from ..messages import (
     CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, TYPES, MessageBuilder, output_topics, stamp_ns)
@@ -100,8 +101,6 @@ PARAMETERS = {
                                       'and Foxglove) per wall second, at most; 0: none')),
 }
 
-SLOSH_STEPS_MIN = 20  # fixed steps per slosh period below which the node warns at start
-
 TOPICS = (  # (name, type, out/in, content) for --help; relative names move with __ns
     ('refuel/attitude', 'geometry_msgs/QuaternionStamped', 'out', 'q of stack w.r.t. eci'),
     ('refuel/angular_velocity', 'geometry_msgs/Vector3Stamped', 'out', 'rad/s, stack axes'),
@@ -157,13 +156,9 @@ class SimNode(Node):
         self.name_check = NameCheck(self, p['name_check_s'])
         self.sim = Simulator(self.scenario)
         self.dt = 1.0 / p['rate_hz']
-        fastest = max((t.slosh.frequency_hz for t in self.scenario.tanks if t.slosh), default=0)
-        if fastest * self.dt > SLOSH_STEPS_MIN ** -1:
-            self.get_logger().warning(
-                f'slosh at {fastest:g} Hz gets {1.0 / (fastest * self.dt):.1f} steps per period '
-                f'at rate_hz {p["rate_hz"]:g}: RK4 needs at least {SLOSH_STEPS_MIN} for a '
-                f'faithful swing (and goes unstable below 2.2); raise rate_hz to '
-                f'{SLOSH_STEPS_MIN * fastest:g} or more')
+        problem = slosh_step_problem(self.scenario, self.dt)
+        if problem:
+            self.get_logger().warning(f'{problem} (raise rate_hz)')
         self.rtf = p['real_time_factor']
         self.lockstep = p['lockstep']
         self.lockstep_timeout = p['lockstep_timeout_s']
