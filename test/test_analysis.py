@@ -50,7 +50,7 @@ def test_run_figures_plot_the_logged_data_and_render_png(runs, tmp_path):
     path, tr = runs['transfer']
     figures = {f.name: f for f in run_figures(load_log(path))}
     assert set(figures) == {'orientation', 'angular_velocity', 'torques', 'mass_properties',
-                            'transfer'}
+                            'transfer', 'momentum_energy'}  # 'slosh' only with slosh
     roll = figures['orientation'].panels[0].series[0]
     np.testing.assert_allclose(roll.y, wrap_deg(np.degrees(tr.euler_321[:, 0])), rtol=1e-12)
     sources = {s.label for s in figures['torques'].panels[1].series}

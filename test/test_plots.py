@@ -117,4 +117,4 @@ def test_plot_command_draws_every_figure(name, tmp_path):
     scenario = load_scenario(name)
     write_trajectory(tmp_path / 'x', Simulator(scenario).advance(100.0, 5.0), scenario)
     assert main(['plot', str(tmp_path / 'x')]) == 0
-    assert len(list((tmp_path / 'x' / 'plots').glob('*.png'))) == 5
+    assert len(list((tmp_path / 'x' / 'plots').glob('*.png'))) == 6
