@@ -68,6 +68,9 @@ def test_compare_plots_the_difference_with_and_without_transfer(runs, tmp_path):
     dwy = figures['compare_angular_velocity'].panels[1].series[0].y
     np.testing.assert_allclose(dwy, tr_b.omega[:, 1] - tr_a.omega[:, 1], rtol=0, atol=1e-15)
     assert np.abs(dwy).max() > 0.0  # the transfer changes the response
+    dh = figures['compare_angular_momentum'].panels[0].series[0].y
+    np.testing.assert_allclose(dh, tr_b.angular_momentum[:, 0] - tr_a.angular_momentum[:, 0],
+                               rtol=0, atol=1e-12)
     assert main(['compare', str(path_a), str(path_b), '--out', str(tmp_path / 'c')]) == 0
     assert (tmp_path / 'c' / 'compare_orientation.png').stat().st_size > 5000
 

@@ -130,6 +130,12 @@ def _momentum_figures(arrays):
     return out
 
 
+def momentum(arrays):
+    """(t, H (N, 3) N·m·s in eci) from refuel/angular_momentum, or None (older logs)."""
+    h = find(arrays, 'refuel/angular_momentum')
+    return None if h is None else (h.t, h.fields['vector'])
+
+
 def overlap(a, b):
     """(start, end) s of sim time both runs cover (by refuel/angular_velocity), or None."""
     ra, rb = rates(a), rates(b)
@@ -150,7 +156,8 @@ def compare_figures(a, b, label_a='A', label_b='B'):
     figures = []
     for name, title, get, unit in (
             ('orientation', 'Euler angles', euler_deg, 'deg'),
-            ('angular_velocity', 'Angular velocity', rates, 'rad/s')):
+            ('angular_velocity', 'Angular velocity', rates, 'rad/s'),
+            ('angular_momentum', 'Total angular momentum (eci)', momentum, 'N·m·s')):
         ta_ya, tb_yb = get(a), get(b)
         if ta_ya is None or tb_yb is None:
             continue
@@ -160,7 +167,8 @@ def compare_figures(a, b, label_a='A', label_b='B'):
                                              for i in range(3)]) - ya)
         else:
             diff = np.column_stack([np.interp(ta, tb, yb[:, i]) for i in range(3)]) - ya
-        names = ('roll', 'pitch', 'yaw') if unit == 'deg' else ('ωx', 'ωy', 'ωz')
+        names = {'deg': ('roll', 'pitch', 'yaw'), 'rad/s': ('ωx', 'ωy', 'ωz')}.get(
+            unit, ('Hx', 'Hy', 'Hz'))
         span = f'(both cover t = {start:g} to {end:g} s)'
         figures.append(Figure(f'compare_{name}', f'{title}: {label_b} − {label_a} {span}', [
             Panel(f'Δ{n} ({unit})', [Series(f'{label_b} − {label_a}', ta, diff[:, i])])
