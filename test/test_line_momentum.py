@@ -221,3 +221,26 @@ def test_bad_line_and_ramp_keys_are_rejected_with_the_key(transfer, problem):
     data['transfer'].update(transfer)
     with pytest.raises(ScenarioError, match=problem):
         scenario_from_dict(data)
+
+
+def test_energy_rate_with_the_line_loses_the_work_of_its_momentum_rate():
+    """From I ω̇ = τ − İ ω − ω × (I ω + h) − ḣ: d(½ ωᵀ I ω)/dt = ω·τ − ½ ωᵀ İ ω − ω·ḣ (the
+    gyroscopic term does no work). Checked with five-point differences of the published
+    rotational energy and line momentum, during a ramp (m̈ ≠ 0) with a control torque on."""
+    torque = np.array([0.4, -0.3, 0.2])
+    sim = Simulator(_scenario(rate=0.0, ramp=20.0, omega=(0.01, -0.02, 0.03)))
+    sim.set_flow_rate(6.0)
+    sim.set_control_torque(torque)
+    dt = 0.01
+    tr = sim.advance(15.0, dt)
+
+    def rate(y):
+        return (-y[4:] + 8.0 * y[3:-1] - 8.0 * y[1:-3] + y[:-4]) / (12.0 * dt)
+    w = tr.omega[2:-2]
+    idot_w = -tr.torques['mass_flow'][2:-2]  # İ ω
+    h_dot = rate(tr.line_momentum)
+    expected = w @ torque - 0.5 * np.einsum('ni,ni->n', w, idot_w) - np.einsum(
+        'ni,ni->n', w, h_dot)
+    numeric = rate(tr.rotational_energy)
+    assert np.abs(numeric - expected).max() <= 1e-6 * np.abs(expected).max()
+    assert np.abs(np.einsum('ni,ni->n', w, h_dot)).max() > 1e-3 * np.abs(expected).max()
