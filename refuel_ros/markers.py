@@ -7,7 +7,8 @@ the true attitude in eci; the Earth-scale translation (7e6 m) is left out becaus
 viewers render in float32, where shapes 7e6 m from the origin jitter by metres.
 
 Namespaces (one marker id each unless said): ``bodies`` (each dry structure as its shape,
-semi-transparent), ``tanks`` (a sphere per tank, red empty -> green full, scaled by fill),
+semi-transparent, turned by its ``orientation``), ``panels`` (each panel as a flat plate),
+``tanks`` (a sphere per tank, red empty -> green full, scaled by fill),
 ``com``, ``transfer_line`` (its waypoints, donor to receiver, cyan while flowing), ``omega``,
 ``angular_momentum``, ``torque_total`` (arrows of fixed length from the COM: directions; the
 magnitudes are in ``legend``, a text marker above the stack).
@@ -16,7 +17,7 @@ import math
 
 import numpy as np
 
-from .dynamics.rotation import quat_rows
+from .dynamics.rotation import matrix_to_quat, quat_rows
 from .dynamics.stack import transfer_path
 from .messages import stamps_ns, xyz_fields
 
@@ -51,8 +52,11 @@ class MarkerBuilder:
         self.extent = _extent(scenario)
         self.path = transfer_path(scenario)  # the line's waypoints, donor to receiver
         e = self.extent
+        self.panels = [(p, _panel_quat(p)) for b in scenario.bodies for p in b.panels]
         self.array = types[MARKERS_TYPE](markers=(
             [self._body(i, b) for i, b in enumerate(scenario.bodies)]
+            + [self._marker('panels', i, CUBE, scale=p.size + (0.01 * e,),
+                            rgba=(0.15, 0.2, 0.6, 0.9)) for i, (p, _) in enumerate(self.panels)]
             + [self._marker('tanks', i, SPHERE, rgba=(0.5, 0.5, 0.1, 0.9))
                for i in range(len(scenario.tanks))]
             + [self._marker('com', 0, SPHERE, scale=(0.05 * e,) * 3, rgba=(1.0, 0.9, 0.1, 1.0)),
@@ -98,11 +102,16 @@ class MarkerBuilder:
         k = 0
         for body in self.scenario.bodies:
             q = tr.quaternion.T
+            if body.orientation is not None:  # shape axes -> stack axes
+                q = _multiply(q, matrix_to_quat(np.array(body.orientation)))
             if body.shape.kind == 'cylinder':
                 q = _multiply(q, _TO_AXIS[body.shape.axis])
             out.update(xyz_fields(f'markers[{k}].pose.position', place(body.position)))
-            out.update({f'markers[{k}].pose.orientation.{a}': q[i]
-                        for a, i in (('x', 1), ('y', 2), ('z', 3), ('w', 0))})
+            out.update(_orientation(k, q))
+            k += 1
+        for panel, q_panel in self.panels:
+            out.update(xyz_fields(f'markers[{k}].pose.position', place(panel.position)))
+            out.update(_orientation(k, _multiply(tr.quaternion.T, q_panel)))
             k += 1
         tanks = [place(tank.position) for tank in self.scenario.tanks]
         for i, tank in enumerate(self.scenario.tanks):
@@ -185,6 +194,18 @@ class MarkerBuilder:
             mesh_file=t['visualization_msgs/msg/MeshFile'](
                 filename='', data=np.zeros(0, dtype=np.uint8)),
             mesh_use_embedded_materials=False)
+
+
+def _orientation(k, q):
+    """Marker k's pose.orientation fields from scalar-first (4, N) quaternions."""
+    return {f'markers[{k}].pose.orientation.{a}': q[i]
+            for a, i in (('x', 1), ('y', 2), ('z', 3), ('w', 0))}
+
+
+def _panel_quat(panel):
+    """Scalar-first quaternion of a panel's frame (side a, side b, normal) in stack axes."""
+    u, n = np.array(panel.axis), np.array(panel.normal)
+    return matrix_to_quat(np.column_stack([u, np.cross(n, u), n]))
 
 
 def _target(root, path):

@@ -89,11 +89,12 @@ def test_tanks_go_from_red_to_green_as_they_fill():
     assert np.all(np.diff(columns[f'markers[{k}].scale.x']) > 0)  # the receiver grows
 
 
-def test_live_and_offline_markers_are_the_same_message():
+@pytest.mark.parametrize('name', ['centaur_10', 'trmm_100_arrays', 'centaur_10_offaxis_line'])
+def test_live_and_offline_markers_are_the_same_message(name):
     pytest.importorskip('rclpy')
     from refuel_ros.ros.types import RclpyTypes
     from rclpy.serialization import serialize_message
-    scenario = load_scenario('centaur_10')
+    scenario = load_scenario(name)
     tr = Simulator(scenario).advance(30.0, 1.0)
     offline = MarkerBuilder(types.message_classes(), scenario)
     live = MarkerBuilder(RclpyTypes(), scenario)
@@ -103,6 +104,36 @@ def test_live_and_offline_markers_are_the_same_message():
         data = serialize_message(live.markers(tr.sample(i)))
         canonical = types.serialize(types.deserialize(data, MARKERS_TYPE), MARKERS_TYPE)
         assert rows[i].tobytes() == canonical  # equal up to Fast CDR's padding bytes
+
+
+def test_panels_turned_bodies_and_the_line_are_drawn_where_they_are():
+    """trmm_100_arrays at yaw 90°: each wing is a flat plate at its centroid about the COM,
+    its normal along the panel's; a turned body's marker carries its orientation; the line
+    strip runs through every waypoint of centaur_10_offaxis_line."""
+    data = yaml.safe_load(open(load_scenario('trmm_100_arrays').source))
+    data['bodies'][0]['orientation'] = {'euler_321_deg': [0.0, 0.0, 30.0]}
+    data['attitude'] = {'frame': 'eci', 'euler_321_deg': [0.0, 0.0, 90.0]}
+    data['environment'] = {}
+    data.pop('orbit')
+    scenario = parse_scenario(yaml.safe_dump(data))
+    sim = Simulator(scenario)
+    sample = sim.sample()
+    by_ns = _by_ns(MarkerBuilder(types.message_classes(), scenario).markers(sample))
+    yaw90 = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    for marker, panel in zip(by_ns['panels'], scenario.bodies[1].panels):
+        assert marker.type == CUBE and (marker.scale.x, marker.scale.y) == panel.size
+        assert np.allclose(_p(marker.pose.position),
+                           yaw90 @ (np.array(panel.position) - sample.com), atol=1e-12)
+        q = marker.pose.orientation
+        from refuel_ros.dynamics.rotation import quat_to_matrix
+        normal = quat_to_matrix((q.w, q.x, q.y, q.z)) @ [0.0, 0.0, 1.0]
+        assert np.allclose(normal, yaw90 @ panel.normal, atol=1e-12)
+    q = by_ns['bodies'][0].pose.orientation
+    assert math.degrees(2 * math.atan2(q.z, q.w)) == pytest.approx(120.0)  # 90° + its 30°
+    line = load_scenario('centaur_10_offaxis_line')
+    strip = _by_ns(MarkerBuilder(types.message_classes(), line).markers(
+        Simulator(line).sample()))['transfer_line'][0]
+    assert len(strip.points) == 4  # donor centroid, two waypoints, receiver centroid
 
 
 def test_offline_logs_carry_markers(tmp_path):
