@@ -119,11 +119,12 @@ def _spin_until(executor, predicate, timeout=120.0):
 
 def _run_sim_while_freezing(probe, executor, recorder, env, scenario, depth, freeze_s):
     """sim_node starts paused; it is let go once the recorder subscribes to its topics."""
+    log = open(scenario.parent / 'sim_node.out', 'w+')  # shown if the node fails
     sim = subprocess.Popen([BIN / 'sim_node', '--ros-args', '-p', f'scenario:={scenario}',
                             '-p', 'real_time_factor:=0.0', '-p', f'duration_s:={STEPS / 100}',
                             '-p', f'state_depth:={depth}', '-p', 'name_check_s:=0.0',
-                            '-p', 'start_paused:=true'], env=env,
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                            '-p', 'start_paused:=true', '-p', 'status_period_s:=0.0'], env=env,
+                           stdout=log, stderr=subprocess.STDOUT, text=True)
     stop = threading.Event()
     freezer = threading.Thread(target=_freeze_now_and_then, args=(recorder, stop, freeze_s))
     try:
@@ -135,7 +136,9 @@ def _run_sim_while_freezing(probe, executor, recorder, env, scenario, depth, fre
         future = client.call_async(SetBool.Request(data=False))
         _spin_until(executor, future.done)
         freezer.start()
-        assert sim.wait(timeout=300) == 0
+        code = sim.wait(timeout=300)
+        log.seek(0)
+        assert code == 0, log.read()[-3000:]
     finally:
         stop.set()
         if freezer.is_alive():

@@ -41,12 +41,6 @@ def sym_times(s, v):
             s[4] * v[0] + s[5] * v[1] + s[2] * v[2])
 
 
-def parallel6(q):
-    """S(q) = |q|² E − q qᵀ (m²) as a 6-tuple."""
-    x, y, z = q
-    return (y * y + z * z, x * x + z * z, x * x + y * y, -x * y, -x * z, -y * z)
-
-
 def _lin6(*pairs):
     """Σ k_i T_i for (k_i, 6-tuple T_i) pairs."""
     a = b = c = d = e = f = 0.0
@@ -58,11 +52,6 @@ def _lin6(*pairs):
         e += k * t[4]
         f += k * t[5]
     return (a, b, c, d, e, f)
-
-
-def rows6(s):
-    """6-tuple -> 3×3 rows."""
-    return ((s[0], s[3], s[4]), (s[3], s[1], s[5]), (s[4], s[5], s[2]))
 
 
 @dataclass(slots=True)
