@@ -25,9 +25,7 @@ that move mass change the hub's COM and inertia), ``terms(inst, y)`` -> Terms an
 """
 from dataclasses import dataclass
 
-import numpy as np
-
-from .eom import inverse6
+from .eom import inverse6, sym6
 from .vec import ZERO, add as _add, cross, dot as _dot, scale as _scale, sub as _sub
 
 # Plain floats and tuples throughout, as in eom.py: on 3-vectors numpy's call overhead costs
@@ -175,14 +173,14 @@ class Slosh:
         self._per_flow = tuple(float(fuel_direction[t]) * m.fraction
                                for t, m in zip(tanks, self.masses))
         self._pos = tuple(tuple(float(c) for c in tank_position[t]) for t in tanks)
-        self._unit = tuple(_six(tank_unit_inertia[t]) for t in tanks)
+        self._unit = tuple(sym6(tank_unit_inertia[t]) for t in tanks)
         self._stiff = tuple(self.masses[k].omega_n ** 2 for k in self.owner)
         self._damp = tuple(2.0 * self.masses[k].zeta * self.masses[k].omega_n
                            for k in self.owner)
         # the flowing tanks, for İ: (ṁ per unit flow, centroid, Ĵ, slosh fraction, mass index)
         self._flowing = tuple(
             (float(fuel_direction[t]), tuple(float(c) for c in tank_position[t]),
-             _six(tank_unit_inertia[t]),
+             sym6(tank_unit_inertia[t]),
              self.masses[tanks.index(t)].fraction if t in tanks else 0.0,
              tanks.index(t) if t in tanks else None) for t in flowing)
         # per mass: centroid, fuel-share at x = 0 and per kg moved, and its (column, axis)s
@@ -454,12 +452,6 @@ class Slosh:
             spin = _add(spin, _scale(mk, cross(r, vk)))
             own += 0.5 * mk * _dot(vk, vk)
         return _dot(inst.omega, spin) + own - 0.5 * _dot(first, first) / inst.mass
-
-
-def _six(matrix):
-    m = np.asarray(matrix, dtype=float)
-    return (float(m[0, 0]), float(m[1, 1]), float(m[2, 2]), float(m[0, 1]), float(m[0, 2]),
-            float(m[1, 2]))
 
 
 class Coupling:

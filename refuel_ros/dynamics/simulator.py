@@ -267,20 +267,24 @@ class Simulator:
 
     def _derivative(self, t, state, xdot):
         """d/dt of the full state (with an orbit): attitude, x, then r and v in eci."""
-        x, r, v = state[7], state[8:11], state[11:14]
+        x = state[7]
         inertia, inertia_dot, inverse = self._poly.at(x, xdot)
-        q = _unit(state[:4])
-        r_nb = quat_rows(q)
-        forces, torques, _ = self.environment.evaluate(t, r, v, r_nb, _rows(inertia),
-                                                       self._com(x))
+        r_nb = quat_rows(_unit(state[:4]))
+        torque, _, orbit = self._environment(t, state, r_nb, _rows(inertia), self._com(x))
+        return rates(state, inertia, inertia_dot, inverse, torque) + (xdot,) + orbit
+
+    def _environment(self, t, state, r_nb, inertia_rows, com):
+        """(control + environment torque, total force (both stack axes), ṙ and v̇ in eci) at
+        one integrator stage of a run with an orbit."""
+        r, v = state[8:11], state[11:14]
+        forces, torques, _ = self.environment.evaluate(t, r, v, r_nb, inertia_rows, com)
         torque, force = self.control_torque, ZERO
         for name in torques:
             torque = tuple(a + b for a, b in zip(torque, torques[name]))
             force = tuple(a + b for a, b in zip(force, forces[name]))
-        accel = gravity(r, j2=self.scenario.orbit.j2)
         f_eci = times_vector(r_nb, force)
-        return rates(state, inertia, inertia_dot, inverse, torque) + (xdot,) + tuple(v) + \
-            tuple(a + f / self.total_mass for a, f in zip(accel, f_eci))
+        return torque, force, tuple(v) + tuple(
+            a + f / self.total_mass for a, f in zip(gravity(r, j2=self.scenario.orbit.j2), f_eci))
 
     def _coupled(self, t, state, mdot, mddot):
         """d/dt of the state with effectors (or a ramp): the coupled rows of effectors.py."""
@@ -290,25 +294,15 @@ class Simulator:
         q = _unit(state[:4])
         torque, orbit = self.control_torque, ()
         if self.environment is not None:
-            r, v = state[8:11], state[11:14]
-            r_nb = quat_rows(q)
-            forces, torques, _ = self.environment.evaluate(t, r, v, r_nb, _rows(inst.inertia),
-                                                           inst.com)
-            force = ZERO
-            for name in torques:
-                torque = tuple(a + b for a, b in zip(torque, torques[name]))
-                force = tuple(a + b for a, b in zip(force, forces[name]))
+            torque, force, orbit = self._environment(t, state, quat_rows(q),
+                                                     _rows(inst.inertia), inst.com)
             inst.accel = tuple(f / self.total_mass for f in force)
-            f_eci = times_vector(r_nb, force)
-            orbit = tuple(v) + tuple(a + f / self.total_mass for a, f in zip(
-                gravity(r, j2=self.scenario.orbit.j2), f_eci))
         terms = self._coupling.terms(inst, y)
         w_dot, accelerations = self._coupling.accelerations(inst, terms, torque)
         effector_rates = ()
         for e, ye, a in zip(self._coupling.effectors, self._coupling.split(y), accelerations):
             effector_rates += e.derivative(ye, a)
-        return quaternion_rate(q, state[4:7]) + w_dot + (mdot,) + orbit \
-            + effector_rates
+        return quaternion_rate(q, state[4:7]) + w_dot + (mdot,) + orbit + effector_rates
 
     def _rk4(self, h, seg):
         """One RK4 step of h seconds on the flow piece seg = (t0, ṁ(t0), m̈)."""
