@@ -147,3 +147,22 @@ def test_a_reset_during_a_recording_is_marked_and_resim_says_so(harness, tmp_pat
     assert 'refuel_ros_reset_1' in BagReader(log).metadata
     with pytest.raises(RefuelError, match=r'refuel/reset was called 1 time\(s\)'):
         resimulate(log)
+
+
+def test_a_sample_the_middleware_refuses_is_counted_and_the_run_goes_on(harness):
+    """Fast DDS refuses a sample once a frozen reliable reader has filled the history
+    (RCLError 'cannot publish data', seen with a SIGSTOPped recorder): the node counts it on
+    /diagnostics, warns, and keeps stepping instead of dying with an internal error."""
+    from rclpy._rclpy_pybind11 import RCLError
+    h = harness(real_time_factor=0.0, duration_s=0.2)
+    refused = []
+
+    def refuse(msg):
+        refused.append(msg)
+        raise RCLError('Failed to publish: cannot publish data')
+    h.node.pubs['refuel/attitude'].publish = refuse
+    h.spin_until(lambda: h.node.done)
+    assert h.node.steps == 20 and len(refused) == 20
+    h.node._publish_diagnostics()
+    values = {kv.key: kv.value for kv in h.node.last_status.values}
+    assert values['publish_refused'] == '20'

@@ -21,6 +21,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy._rclpy_pybind11 import RCLError
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -227,6 +228,7 @@ class SimNode(Node):
                                                  MARKERS, state_qos)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.input_events = {'incompatible_qos': 0, 'messages_lost': 0}
+        self.publish_refused = 0  # samples the middleware would not take (see _send)
         events = SubscriptionEventCallbacks(
             incompatible_qos=self.guard(self._on_incompatible_qos),
             message_lost=self.guard(self._on_message_lost))
@@ -488,8 +490,23 @@ class SimNode(Node):
             out = [(topic, self._record(self.pubs[topic].topic_name, ns, msg) or msg)
                    for topic, msg in out]
         for topic, msg in out:
-            self.pubs[topic].publish(msg)
+            self._send(self.pubs[topic], msg)
         self._publish_markers(sample)
+
+    def _send(self, publisher, msg):
+        """publish(). A reliable reader that stops taking data (a frozen or dead recorder)
+        fills the writer's history, and Fast DDS then refuses the sample after its blocking
+        time (rmw 'cannot publish data'): counted on /diagnostics and warned, the run goes on.
+        A refusal while rclpy shuts down (a signal) still ends the loop."""
+        try:
+            publisher.publish(msg)
+        except RCLError as exc:
+            if not self.context.ok():
+                raise
+            self.publish_refused += 1
+            self._warn(('publish_refused', f'{publisher.topic_name}: the middleware refused a '
+                        f'sample ({fold(exc, 120)}); a reliable subscriber has stopped taking '
+                        'data. Counted as publish_refused on /diagnostics; the run goes on.'))
 
     def _publish_markers(self, sample):
         """refuel/markers at most markers_hz per wall second (drawing costs ~1 ms, far more
@@ -505,8 +522,8 @@ class SimNode(Node):
         self._markers_due = due if due > now - period else now + period
         self.markers_sent.append(now)
         msg = self.picture.markers(sample)
-        self.markers_pub.publish(self._record(self.markers_pub.topic_name,
-                                              stamp_ns(sample.t), msg) or msg)
+        self._send(self.markers_pub, self._record(self.markers_pub.topic_name,
+                                                  stamp_ns(sample.t), msg) or msg)
 
     # ----------------------------------------------------------------------------- reporting
 
@@ -571,6 +588,7 @@ class SimNode(Node):
         values.update(self.commands.adjusted)
         values.update({f'received_{k}': self.commands.received[k] for k in ('torque', 'flow')})
         values.update(self.input_events)
+        values['publish_refused'] = self.publish_refused
         values['callback_errors'] = self.guard.count
         values['last_callback_error'] = self.guard.last
         values['recording_error'] = self.recording_error or ''
@@ -579,7 +597,7 @@ class SimNode(Node):
         msg = DiagnosticArray(status=[status])
         ns = stamp_ns(self.sim.t)
         msg.header.stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-        self.diagnostics_pub.publish(self._record('/diagnostics', ns, msg) or msg)
+        self._send(self.diagnostics_pub, self._record('/diagnostics', ns, msg) or msg)
         if self.recording is not None:  # at most 1 s of the recording is lost to a SIGKILL
             try:
                 self.recording.flush()
