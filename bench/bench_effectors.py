@@ -19,7 +19,7 @@ import time
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'test'))
 
-from refuel_ros.cli import default_duration, run_simulation  # noqa: E402
+from refuel_ros.runs import default_duration, run_simulation  # noqa: E402
 from refuel_ros.dynamics import Simulator  # noqa: E402
 from refuel_ros.dynamics.simulator import RTOL  # noqa: E402
 from refuel_ros.scenario import load_scenario  # noqa: E402

@@ -1,6 +1,5 @@
 """The ``refuel`` command: list scenarios, simulate offline into a log, inspect logs."""
 import argparse
-import math
 import os
 import sys
 import time
@@ -9,6 +8,8 @@ import numpy as np
 
 from .dynamics.simulator import RTOL
 from .errors import RefuelError, clip, fold
+from .control.gnc import ACTUATORS, FEEDBACKS, PD_DEFAULTS
+from .runs import check_run, default_duration, run_simulation, simulate
 
 DEFAULT_RATE_HZ = 1.0
 
@@ -38,68 +39,20 @@ class Progress:
             self.stream.write('\n')
 
 
-def default_duration(scenario):
-    """Nominal transfer time plus 10 % (600 s if nothing flows at the start)."""
-    tr = scenario.transfer
-    if tr.rate <= 0.0:
-        return 600.0
-    from .dynamics.stack import transfer_bounds
-    return 1.1 * transfer_bounds(scenario)[1] / tr.rate
+def loop_settings(args):
+    """The controller options of ``refuel simulate`` (stored in the log for ``refuel resim``)."""
+    for name in ('kp', 'kd', 'k_null', 'control_hz', 'max_control_torque'):
+        value = getattr(args, name)
+        positive = value > 0.0 if name == 'control_hz' else value >= 0.0
+        if not (np.isfinite(value) and positive):
+            raise RefuelError(f'--{name.replace("_", "-")} must be a finite number >= 0 '
+                              f'(> 0 for --control-hz), got {value:g}')
+    return {'controller': args.controller, 'actuator': args.actuator,
+            'feedback': args.feedback, 'kp': args.kp, 'kd': args.kd, 'k_null': args.k_null,
+            'control_hz': args.control_hz, 'max_control_torque': args.max_control_torque}
 
 
-DURATION_MAX = 1e9  # s
-SAMPLES_MAX = 1_000_000  # output samples of one run (each is a dozen messages in a log)
-STEPS_MAX = 100_000_000  # fixed steps of one run (about 40 min here)
-RTOL_RANGE = (1e-13, 1e-2)  # below, DOP853 works under round-off; above, it is no answer
-
-
-def check_run(duration, rate_hz, step, rtol):
-    """RefuelError unless the run's settings are finite and the run is of a bounded size."""
-    if not 0.0 < duration <= DURATION_MAX:
-        raise RefuelError(f'--duration must be in (0, {DURATION_MAX:g}] s, got {duration:g}')
-    if not 0.0 < rate_hz or duration * rate_hz > SAMPLES_MAX:
-        raise RefuelError(f'--rate {rate_hz:g} for {duration:g} s: need a positive rate and '
-                          f'at most {SAMPLES_MAX} samples')
-    if step is not None and (not 0.0 < step or duration / step > STEPS_MAX):
-        raise RefuelError(f'--step {step:g} for {duration:g} s: need a positive step and at '
-                          f'most {STEPS_MAX:g} steps')
-    if not RTOL_RANGE[0] <= rtol <= RTOL_RANGE[1]:
-        raise RefuelError(f'--rtol must be in [{RTOL_RANGE[0]:g}, {RTOL_RANGE[1]:g}], '
-                          f'got {rtol:g}')
-
-
-def run_simulation(sim, duration, rate_hz, step, rtol, progress):
-    """Run sim for duration s in chunks (for progress); returns the joined Trajectory."""
-    from .dynamics import Trajectory
-    check_run(duration, rate_hz, step, rtol)
-    period = 1.0 / rate_hz
-    samples = int(math.floor(duration * rate_hz + 1e-9))  # whole periods, then the rest
-    chunks = min(100, max(1, samples))
-    per_chunk = math.ceil(samples / chunks)
-    parts = []
-    done = 0
-    start = sim.t
-    rest = duration - samples * period
-    tail = rest > 1e-9 * max(1.0, duration)  # the run ends at duration, also between samples
-    while done < samples:
-        n = min(per_chunk, samples - done)
-        # chunk ends are absolute targets, so that 100 chunks end where one run would
-        target = start + (duration if done + n == samples and not tail else (done + n) * period)
-        if step:
-            part = sim.run_fixed(n * period, step, period)
-        else:
-            part = sim.advance(target - sim.t, period, rtol=rtol)
-        parts.append(part if not parts else part.rows(1))
-        done += n
-        progress(done, samples)
-    if tail:
-        rest = start + duration - sim.t
-        part = sim.run_fixed(rest, step, rest) if step else sim.advance(rest, rest, rtol=rtol)
-        parts.append(part if not parts else part.rows(1))
-    return Trajectory.concatenate(parts) if parts else Trajectory.from_samples([sim.sample()])
-
-
-def summary(scenario, sim, tr, wall):
+def summary(scenario, sim, tr, wall, run=None):
     """Human-readable closing lines of a run."""
     h = np.linalg.norm(tr.angular_momentum, axis=1)
     w0, w1 = tr.omega[0], tr.omega[-1]
@@ -132,6 +85,23 @@ def summary(scenario, sim, tr, wall):
         lines.append(f'no flow       {sim.flow_stop_reason} from the start')
     for t, what in sim.shadow_events:
         lines.append(f'shadow        at t = {t:.3f} s: {what}')
+    if sim.wheels is not None:
+        peak = np.abs(tr.wheel_speed).max(axis=0)
+        lines.append('wheels        peak speed ' + ', '.join(
+            f'{n} {p:.4g}/{w.max_speed:g}'
+            for n, p, w in zip(sim.wheel_names, peak, scenario.wheels)) + ' rad/s')
+    if run is not None and run.readings:
+        imu = sum(r.gyro is not None for r in run.readings)
+        fixes = sum(r.attitude is not None for r in run.readings)
+        outages = sum(r.outage for r in run.readings)
+        lines.append(f'sensors       {imu} IMU readings, {fixes} star tracker fixes, '
+                     f'{outages} Sun outages')
+    if run is not None and run.effort is not None and run.controlled:
+        values = run.effort.values(wheels=sim.wheels is not None)
+        text = {'torque_integral_nms': 'int |tau_c| dt {:.6g} N m s',
+                'peak_wheel_momentum_nms': 'peak wheel momentum {:.6g} N m s',
+                'wheel_energy_j': 'wheel energy {:.6g} J'}
+        lines.append('control       ' + ', '.join(text[k].format(v) for k, v in values.items()))
     return '\n'.join(lines)
 
 
@@ -156,20 +126,22 @@ def cmd_simulate(args):
         if problem:
             print(f'refuel: warning: {problem} (--step)', file=sys.stderr)
     sim = Simulator(scenario)
+    loop = loop_settings(args) if args.controller else {}
     progress = Progress('simulating')
     start = time.monotonic()
-    tr = run_simulation(sim, duration, args.rate, args.step, args.rtol, progress)
+    run = simulate(sim, duration, args.rate, args.step, args.rtol, progress, loop)
+    tr = run.trajectory
     wall = time.monotonic() - start
     progress.close()
-    print(summary(scenario, sim, tr, wall))
+    print(summary(scenario, sim, tr, wall, run))
     if args.out:
         from .log import write_trajectory
         progress = Progress('writing log')
         integrator = f'RK4 dt={args.step}' if args.step else f'DOP853 rtol={args.rtol}'
         count = write_trajectory(args.out, tr, scenario, progress=progress, events=sim.events,
-                                 generator='refuel simulate', integrator=integrator,
-                                 duration=duration, rate=args.rate, step=args.step,
-                                 rtol=args.rtol)
+                                 readings=run.readings, generator='refuel simulate',
+                                 integrator=integrator, duration=duration, rate=args.rate,
+                                 step=args.step, rtol=args.rtol, **loop)
         progress.close()
         print(f'log           {args.out} ({count} messages, {len(tr)} samples)')
     return 0
@@ -363,6 +335,27 @@ def build_parser():
                      help='fixed RK4 step in s (default: adaptive DOP853 with event location)')
     sim.add_argument('--rtol', type=float, default=RTOL, help='DOP853 relative tolerance')
     sim.add_argument('--out', help='log directory to create (rosbag2 MCAP)')
+    loop = sim.add_argument_group('the example controller in the loop (in process, no ROS)')
+    loop.add_argument('--controller', choices=('pd',), help='close the loop with the PD '
+                      'attitude controller of pd_controller')
+    loop.add_argument('--actuator', choices=ACTUATORS, default='torque',
+                      help='torque: the ideal control torque; wheels: the reaction wheels '
+                      '(default: %(default)s)')
+    loop.add_argument('--feedback', choices=FEEDBACKS, default='truth',
+                      help='truth: the true state; sensors: IMU and star tracker through the '
+                      'MEKF (default: %(default)s)')
+    loop.add_argument('--kp', type=float, default=PD_DEFAULTS['kp'],
+                      help='N m per rad (default: %(default)s)')
+    loop.add_argument('--kd', type=float, default=PD_DEFAULTS['kd'],
+                      help='N m per rad/s (default: %(default)s)')
+    loop.add_argument('--k-null', type=float, default=PD_DEFAULTS['k_null'],
+                      help='wheel null-space momentum gain, 1/s (default: %(default)s)')
+    loop.add_argument('--control-hz', type=float, default=10.0,
+                      help='control cycles per sim second; --rate must divide it '
+                      '(default: %(default)s)')
+    loop.add_argument('--max-control-torque', type=float, default=10.0,
+                      help='torque norm limit, N m, as sim_node\'s parameter '
+                      '(default: %(default)s)')
     sim.set_defaults(fn=cmd_simulate)
     sweep = sub.add_parser('sweep', help='run a scenario for several values of one key')
     sweep.add_argument('scenario')

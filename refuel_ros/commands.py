@@ -6,7 +6,14 @@ One place for the rules of DESIGN.md §3, used by sim_node for live inputs and b
 * torques: frame_id must be ``stack`` or ``stack_com``; non-finite values are rejected; the
   norm is saturated to ``max_torque``; in lockstep only the answer stamped with the awaited
   step counts; a torque older than ``control_timeout`` s of sim time drops to zero;
-* flow rates: non-finite values are rejected, others clamped to the scenario's limits.
+* flow rates: non-finite values are rejected, others clamped to the scenario's limits;
+* wheel torques (sensor_msgs/JointState ``name`` and ``effort``): every name must be one of the
+  scenario's wheels, names unique and as many efforts as names; non-finite values are rejected;
+  each effort is clamped to its wheel's max_torque; wheels not named keep their command. Stamps
+  and the timeout as for torques.
+
+In lockstep any command stamped with the awaited step's time answers that step, and further
+commands with the same stamp (a torque and a wheel command) still apply to it.
 
 Every rejection and adjustment is counted by reason (for /diagnostics), and returned as a
 ``(kind, text)`` note for people, so that a node can throttle each kind on its own.
@@ -17,7 +24,8 @@ from collections import Counter
 from .dynamics.rotation import scaled
 
 CONTROL_FRAMES = ('stack', 'stack_com')
-REJECTIONS = ('wrong_frame', 'non_finite_torque', 'non_finite_flow', 'lockstep_stamp_mismatch')
+REJECTIONS = ('wrong_frame', 'non_finite_torque', 'non_finite_flow', 'lockstep_stamp_mismatch',
+              'no_wheels', 'unknown_wheel', 'wrong_size', 'non_finite_wheel_torque')
 
 
 def saturate(values, limit):
@@ -52,6 +60,8 @@ class Commands:
             self.answered = False  # some controller answered in lockstep at least once
             self.controller = 'none'  # none | fresh | stale
         self.received_at = None  # sim time at which the held torque arrived
+        self.wheels_at = None  # ... and the held wheel torques
+        self.answered_stamp = None  # lockstep: the step already answered
 
     def torque(self, frame_id, values, stamp_ns):
         """Apply a control torque message; returns a (kind, text) note, or None."""
@@ -61,12 +71,9 @@ class Commands:
                                 '(torque about the COM in stack axes), got ' + repr(frame_id))
         if not all(math.isfinite(v) for v in values):
             return self._reject('non_finite_torque', f'non-finite control torque {values}')
-        if self.lockstep:
-            if stamp_ns != self.awaiting:
-                return self._reject('lockstep_stamp_mismatch',
-                                    'lockstep: torque stamped for another step ignored')
-            self.awaiting = None
-            self.answered = True
+        if not self._answers(stamp_ns):
+            return self._reject('lockstep_stamp_mismatch',
+                                'lockstep: torque stamped for another step ignored')
         limited = saturate(values, self.max_torque)
         self.sim.set_control_torque(limited)
         self.received_at = self.sim.t
@@ -76,6 +83,50 @@ class Commands:
         self.adjusted['torque_saturated'] += 1
         return 'torque_saturated', (f'control torque {_show(values)} N·m saturated to the '
                                     f'{self.max_torque:g} N·m limit (norm, same direction)')
+
+    def wheel_torques(self, names, efforts, stamp_ns):
+        """Apply a wheel command (JointState names and efforts, N·m); returns a note or None."""
+        self.received['wheels'] += 1
+        known = self.sim.wheel_names
+        if not known:
+            return self._reject('no_wheels', 'wheel command ignored: this scenario has no '
+                                'reaction wheels (actuators.reaction_wheels)')
+        names, efforts = list(names), list(efforts)
+        unknown = [n for n in names if n not in known]
+        if unknown:
+            return self._reject('unknown_wheel', f'wheel command names {unknown[:3]} not among '
+                                f'the wheels {list(known)}: ignored')
+        if len(set(names)) != len(names) or len(efforts) != len(names):
+            return self._reject('wrong_size', f'wheel command with {len(names)} names (unique '
+                                f'ones expected) and {len(efforts)} efforts: ignored')
+        if not all(math.isfinite(v) for v in efforts):
+            return self._reject('non_finite_wheel_torque', f'non-finite wheel torques {efforts}')
+        if not self._answers(stamp_ns):
+            return self._reject('lockstep_stamp_mismatch',
+                                'lockstep: wheel command stamped for another step ignored')
+        held = dict(zip(known, self.sim.wheels.commanded))
+        held.update(zip(names, efforts))
+        wanted = tuple(held[n] for n in known)
+        applied = self.sim.set_wheel_torques(wanted)
+        self.wheels_at = self.sim.t
+        self.controller = 'fresh'
+        if applied == wanted:
+            return None
+        self.adjusted['wheel_torque_saturated'] += 1
+        return 'wheel_torque_saturated', (f'wheel torques {_show(wanted)} N·m clamped to '
+                                          f'{_show(applied)} (each wheel\'s max_torque)')
+
+    def _answers(self, stamp_ns):
+        """Lockstep: whether a command stamped stamp_ns answers the awaited step (or the one
+        just answered); always true free-running."""
+        if not self.lockstep:
+            return True
+        if stamp_ns == self.awaiting:
+            self.awaiting = None
+            self.answered = True
+            self.answered_stamp = stamp_ns
+            return True
+        return self.awaiting is None and stamp_ns == self.answered_stamp
 
     def flow(self, rate):
         """Apply a flow-rate command (kg/s); returns a (kind, text) note, or None."""
@@ -95,16 +146,27 @@ class Commands:
         return None
 
     def before_step(self):
-        """Drop a stale torque (free-running only); returns a (kind, text) note when it does."""
-        if self.lockstep or self.control_timeout <= 0.0 or self.received_at is None:
+        """Drop a stale torque or wheel command (free-running only); returns a (kind, text)
+        note when it does."""
+        if self.lockstep or self.control_timeout <= 0.0:
             return None
-        if self.sim.t - self.received_at <= self.control_timeout:
+        what = []
+        if self._stale(self.received_at):
+            self.sim.set_control_torque((0.0, 0.0, 0.0))
+            self.received_at = None
+            what.append('control torque')
+        if self._stale(self.wheels_at):
+            self.sim.set_wheel_torques((0.0,) * len(self.sim.wheel_names))
+            self.wheels_at = None
+            what.append('wheel torques')
+        if not what:
             return None
-        self.sim.set_control_torque((0.0, 0.0, 0.0))
-        self.received_at = None
         self.controller = 'stale'
-        return 'controller_stale', (f'control torque older than {self.control_timeout:g} s '
-                                    '(sim time): dropped to zero')
+        return 'controller_stale', (f'{" and ".join(what)} older than '
+                                    f'{self.control_timeout:g} s (sim time): dropped to zero')
+
+    def _stale(self, since):
+        return since is not None and self.sim.t - since > self.control_timeout
 
     def timed_out(self):
         """Lockstep: no answer for the awaited step in time; the last torque is held."""

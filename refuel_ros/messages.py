@@ -22,6 +22,10 @@ ODOMETRY = 'refuel/odometry'
 ANGULAR_MOMENTUM = 'refuel/angular_momentum'
 ENERGY = 'refuel/energy'
 SLOSH = 'refuel/slosh'
+WHEELS = 'refuel/wheels'
+WHEEL_CMD = 'refuel/wheel_cmd'
+IMU = 'refuel/imu'
+STAR_TRACKER = 'refuel/star_tracker'
 CLOCK = '/clock'
 FLOW_RATE_CMD = 'refuel/flow_rate_cmd'
 CONTROL_TORQUE = 'refuel/control_torque'
@@ -39,6 +43,10 @@ TYPES = {
     ANGULAR_MOMENTUM: 'geometry_msgs/msg/Vector3Stamped',
     ENERGY: 'std_msgs/msg/Float64MultiArray',
     SLOSH: 'std_msgs/msg/Float64MultiArray',
+    WHEELS: 'sensor_msgs/msg/JointState',
+    WHEEL_CMD: 'sensor_msgs/msg/JointState',
+    IMU: 'sensor_msgs/msg/Imu',
+    STAR_TRACKER: 'sensor_msgs/msg/Imu',
     CLOCK: 'rosgraph_msgs/msg/Clock',
     FLOW_RATE_CMD: 'std_msgs/msg/Float64',
     CONTROL_TORQUE: 'geometry_msgs/msg/Vector3Stamped',
@@ -53,14 +61,28 @@ def torque_topic(source):
     return TORQUE_PREFIX + source
 
 
-def output_topics(torque_sources, slosh=False):
-    """{topic: type} of everything the simulator publishes, /clock included; slosh: whether
-    the scenario has slosh masses (refuel/slosh)."""
+def output_topics(torque_sources, slosh=False, wheels=False):
+    """{topic: type} of everything the simulator publishes every step, /clock included; slosh,
+    wheels: whether the scenario has slosh masses (refuel/slosh) and reaction wheels
+    (refuel/wheels). The sensors' topics are ``sensor_topics``."""
     topics = {t: TYPES[t] for t in (ATTITUDE, ANGULAR_VELOCITY, EULER, MASS_PROPERTIES,
                                     TRANSFER, ODOMETRY, ANGULAR_MOMENTUM, ENERGY, CLOCK)}
     if slosh:
         topics[SLOSH] = TYPES[SLOSH]
+    if wheels:
+        topics[WHEELS] = TYPES[WHEELS]
     topics.update({torque_topic(s): WRENCH for s in torque_sources})
+    return topics
+
+
+def sensor_topics(sensors):
+    """{topic: type} of the sensors present in a scenario's ``sensors`` block: published at
+    their own rates (refuel/imu, refuel/star_tracker)."""
+    topics = {}
+    if sensors.imu is not None:
+        topics[IMU] = TYPES[IMU]
+    if sensors.star_tracker is not None:
+        topics[STAR_TRACKER] = TYPES[STAR_TRACKER]
     return topics
 
 
@@ -77,7 +99,8 @@ class MessageBuilder:
     publish or serialize them before the next call.
     """
 
-    def __init__(self, types, donor_index, receiver_index, torque_sources, slosh_labels=()):
+    def __init__(self, types, donor_index, receiver_index, torque_sources, slosh_labels=(),
+                 wheel_names=()):
         self.t = types
         self.donor = donor_index
         self.receiver = receiver_index
@@ -95,12 +118,14 @@ class MessageBuilder:
         self.momentum = self._stamped_vector('eci')
         self.energy = self._labelled(ENERGY_LABELS)
         self.slosh = self._labelled(slosh_labels) if slosh_labels else None
+        self.wheels = self._joints(wheel_names) if wheel_names else None
         self.wrenches = {s: t[WRENCH](header=self._header('stack_com'),
                                       wrench=t['geometry_msgs/msg/Wrench'](
                                           force=self._vector(), torque=self._vector()))
                          for s in torque_sources}
         self.odometry = self._odometry_template()
         self._clock = t[TYPES[CLOCK]](clock=self._stamp)
+        self._imu_msg = self._tracker_msg = None  # made at the first reading
 
     # ----------------------------------------------------------------------------- templates
 
@@ -126,6 +151,62 @@ class MessageBuilder:
         return t['std_msgs/msg/Float64MultiArray'](
             layout=t['std_msgs/msg/MultiArrayLayout'](dim=[dim], data_offset=0),
             data=np.zeros(n))
+
+    def _joints(self, names):
+        """JointState of the named wheels: rotor angle, speed relative to the body, motor
+        torque. (Every array filled: rclpy pads a message with an empty float64 array.)"""
+        n = len(names)
+        return self.t['sensor_msgs/msg/JointState'](
+            header=self._header('stack'), name=list(names), position=np.zeros(n),
+            velocity=np.zeros(n), effort=np.zeros(n))
+
+    def _imu(self, orientation_cov=None, rate_cov=None, accel_cov=None):
+        """sensor_msgs/Imu in frame stack; a covariance of None is 'not provided' (element 0
+        set to −1, the message's convention)."""
+        t = self.t
+
+        def cov(c):
+            out = np.zeros(9)
+            if c is None:
+                out[0] = -1.0
+            else:
+                out[:] = np.asarray(c, dtype=float).ravel()
+            return out
+        return t['sensor_msgs/msg/Imu'](
+            header=self._header('stack'), orientation=self._quaternion((1.0, 0.0, 0.0, 0.0)),
+            orientation_covariance=cov(orientation_cov), angular_velocity=self._vector(),
+            angular_velocity_covariance=cov(rate_cov), linear_acceleration=self._vector(),
+            linear_acceleration_covariance=cov(accel_cov))
+
+    def sensor_messages(self, readings, suite):
+        """[(topic, message)] for one SensorSuite reading (sensors/suite.py): refuel/imu with
+        the gyro and specific force (no orientation), refuel/star_tracker with the measured
+        attitude (no rate, no acceleration) or, blinded by the Sun, with none (its
+        orientation_covariance[0] = −1); nothing for a device not due."""
+        out = []
+        if readings.gyro is not None:
+            if self._imu_msg is None:
+                rate_var, accel_var = suite.imu.covariances()
+                self._imu_msg = self._imu(None, np.eye(3) * rate_var, np.eye(3) * accel_var)
+            self.set_stamp(readings.t)
+            _set(self._imu_msg.angular_velocity, readings.gyro)
+            _set(self._imu_msg.linear_acceleration, readings.accel)
+            out.append((IMU, self._imu_msg))
+        if readings.attitude is not None or readings.outage:
+            if self._tracker_msg is None:
+                self._tracker_msg = self._imu(suite.tracker.covariance, None, None)
+                self._tracker_cov = np.array(self._tracker_msg.orientation_covariance)
+            msg = self._tracker_msg
+            self.set_stamp(readings.t)
+            q = msg.orientation
+            if readings.outage:
+                q.w, q.x, q.y, q.z = 1.0, 0.0, 0.0, 0.0
+                msg.orientation_covariance = np.array([-1.0] + [0.0] * 8)
+            else:
+                q.w, q.x, q.y, q.z = (float(c) for c in readings.attitude)
+                msg.orientation_covariance = self._tracker_cov.copy()
+            out.append((STAR_TRACKER, msg))
+        return out
 
     def _stamped_vector(self, frame):
         vector_stamped = self.t['geometry_msgs/msg/Vector3Stamped']
@@ -196,6 +277,11 @@ class MessageBuilder:
         if self.slosh is not None:
             self.slosh.data = np.array(sample.slosh, dtype=np.float64)
             out.append((SLOSH, self.slosh))
+        if self.wheels is not None:
+            self.wheels.position = np.array(sample.wheel_angle, dtype=np.float64)
+            self.wheels.velocity = np.array(sample.wheel_speed, dtype=np.float64)
+            self.wheels.effort = np.array(sample.wheel_torque, dtype=np.float64)
+            out.append((WHEELS, self.wheels))
         return out
 
     def _fill_inertia(self, sample):
@@ -247,6 +333,13 @@ def message_columns(tr, donor, receiver):
         (tr.kinetic_energy, tr.rotational_energy, tr.potential_energy))}))
     if tr.slosh_labels:
         out.append((SLOSH, {f'data[{i}]': tr.slosh[:, i] for i in range(len(tr.slosh_labels))}))
+    if tr.wheel_names:
+        n = len(tr.wheel_names)
+        columns = {**stamp}
+        for field, values in (('position', tr.wheel_angle), ('velocity', tr.wheel_speed),
+                              ('effort', tr.wheel_torque)):
+            columns.update({f'{field}[{i}]': values[:, i] for i in range(n)})
+        out.append((WHEELS, columns))
     return out
 
 

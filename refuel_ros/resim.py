@@ -17,8 +17,13 @@ from .log import BagReader
 from .log.bag import RESET_RECORD
 from .log import types as msgtypes
 from .messages import (
-    CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, MessageBuilder, output_topics, stamp_ns)
+    CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, WHEEL_CMD, MessageBuilder, output_topics,
+    sensor_topics, stamp_ns)
 from .scenario import parse_scenario
+from .sensors.suite import SensorSuite
+
+
+INPUTS = (CONTROL_TORQUE, FLOW_RATE_CMD, WHEEL_CMD)
 
 
 @dataclass
@@ -73,14 +78,15 @@ def resimulate(path):
     tr = scenario.transfer
     sources = tuple(sim.sample().torques)
     builder = MessageBuilder(msgtypes.message_classes(), scenario.tank_index(tr.source),
-                             scenario.tank_index(tr.target), sources, sim.slosh_labels)
+                             scenario.tank_index(tr.target), sources, sim.slosh_labels,
+                             sim.wheel_names)
     recorded = {}
     inputs = []
-    suffixes = list(output_topics(sources, bool(sim.slosh_labels)))
-    suffixes += [CONTROL_TORQUE, FLOW_RATE_CMD]
+    suffixes = list(output_topics(sources, bool(sim.slosh_labels), bool(sim.wheel_names)))
+    suffixes += list(sensor_topics(scenario.sensors)) + list(INPUTS)
     for topic, t_ns, message in bag.messages():
         name = _relative(topic, suffixes)
-        if name in (CONTROL_TORQUE, FLOW_RATE_CMD):
+        if name in INPUTS:
             inputs.append((t_ns, name, message))
         elif name is not None:
             recorded.setdefault(name, {}).setdefault(t_ns, []).append(message)
@@ -94,10 +100,19 @@ def resimulate(path):
         what
 
 
-def _collect(builder, sample, rebuilt):
-    """Serialize-and-decode the rebuilt messages so both sides went through CDR."""
+def _collect(builder, sample, rebuilt, sensors=None, sim=None):
+    """Rebuild one step's messages (and its sensors' readings, as sim_node takes them)."""
     ns = stamp_ns(sample.t)
-    pairs = [(CLOCK, builder.clock(sample.t))] + builder.messages(sample)
+    _collect_messages([(CLOCK, builder.clock(sample.t))] + builder.messages(sample), ns,
+                      rebuilt)
+    if sensors is not None:
+        point = sensors.imu_position
+        reading = sensors.read(sample.t, ns, lambda: sim.sensor_truth(point, sample))
+        _collect_messages(builder.sensor_messages(reading, sensors), ns, rebuilt)
+
+
+def _collect_messages(pairs, ns, rebuilt):
+    """Serialize-and-decode the rebuilt messages so both sides went through CDR."""
     for topic, message in pairs:
         msgtype = type(message).__msgtype__
         copy = msgtypes.deserialize(msgtypes.serialize(message, msgtype), msgtype)
@@ -114,19 +129,15 @@ def _rerun_node(sim, builder, meta, inputs, recorded):
     pending = sorted(inputs, key=lambda item: item[0])  # stable: file order within a step
     k = 0
     commands.awaiting = stamp_ns(sim.t) if lockstep else None
+    sensors = SensorSuite(sim.scenario.sensors)
     while True:
         now = stamp_ns(sim.t)
-        _collect(builder, sim.sample(), rebuilt)
+        _collect(builder, sim.sample(), rebuilt, sensors, sim)
         if now >= last:
             break
         while k < len(pending) and pending[k][0] <= now:
             _, topic, message = pending[k]
-            if topic == CONTROL_TORQUE:
-                stamp = message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
-                commands.torque(message.header.frame_id,
-                                (message.vector.x, message.vector.y, message.vector.z), stamp)
-            else:
-                commands.flow(message.data)
+            _apply(commands, topic, message)
             k += 1
         commands.before_step()
         sim.step(dt)
@@ -135,14 +146,37 @@ def _rerun_node(sim, builder, meta, inputs, recorded):
     return rebuilt
 
 
+def _apply(commands, topic, message):
+    """One recorded input through the node's rules (commands.py)."""
+    if topic == FLOW_RATE_CMD:
+        commands.flow(message.data)
+        return
+    stamp = message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
+    if topic == CONTROL_TORQUE:
+        commands.torque(message.header.frame_id,
+                        (message.vector.x, message.vector.y, message.vector.z), stamp)
+    else:
+        commands.wheel_torques(message.name, message.effort, stamp)
+
+
 def _rerun_offline(sim, builder, meta):
-    from .cli import run_simulation
+    from .runs import simulate
     step = float(meta['step']) if meta.get('step') not in (None, 'None') else None
-    tr = run_simulation(sim, float(meta['duration']), float(meta['rate']), step,
-                        float(meta['rtol']), lambda done, total: None)
+    loop = {}
+    if meta.get('controller') not in (None, 'None'):
+        loop = {'controller': meta['controller'], 'actuator': meta['actuator'],
+                'feedback': meta['feedback']}
+        gains = ('kp', 'kd', 'k_null', 'control_hz', 'max_control_torque')
+        loop.update({k: float(meta[k]) for k in gains})
+    run = simulate(sim, float(meta['duration']), float(meta['rate']), step,
+                   float(meta['rtol']), lambda done, total: None, loop)
     rebuilt = {}
+    tr = run.trajectory
     for i in range(len(tr)):
         _collect(builder, tr.sample(i), rebuilt)
+    suite = SensorSuite(sim.scenario.sensors)
+    for reading in run.readings:
+        _collect_messages(builder.sensor_messages(reading, suite), stamp_ns(reading.t), rebuilt)
     return rebuilt
 
 

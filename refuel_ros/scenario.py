@@ -173,6 +173,58 @@ class Thruster:
 
 
 @dataclass(frozen=True)
+class Wheel:
+    """A balanced reaction wheel: spin axis (unit, stack axes), inertia J about it (kg·m²,
+    part of its body's inertia), motor torque and speed limits (N·m, rad/s), speed relative to
+    the body at t = 0 (rad/s), Coulomb (N·m) and viscous (N·m·s/rad) friction."""
+
+    name: str
+    axis: tuple
+    inertia: float
+    max_torque: float
+    max_speed: float
+    initial_speed: float = 0.0
+    coulomb: float = 0.0
+    viscous: float = 0.0
+
+
+@dataclass(frozen=True)
+class Imu:
+    """Rate gyro and accelerometer: output rate (Hz), gyro angle random walk N (rad/s/√Hz),
+    bias instability B (rad/s), rate random walk K (rad/s²/√Hz), initial bias (rad/s, stack
+    axes), accelerometer velocity random walk (m/s²/√Hz) and position (m, stack)."""
+
+    rate_hz: float
+    gyro_noise_density: float = 0.0
+    gyro_bias_instability: float = 0.0
+    gyro_random_walk: float = 0.0
+    initial_bias: tuple = (0.0, 0.0, 0.0)
+    accel_noise_density: float = 0.0
+    position: tuple = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class StarTracker:
+    """Star tracker: output rate (Hz), 1σ noise across and about the boresight (rad),
+    boresight (unit, stack axes) and the Sun exclusion half-angle (rad)."""
+
+    rate_hz: float
+    noise_cross: float = 0.0
+    noise_roll: float = 0.0
+    boresight: tuple = (0.0, 0.0, 1.0)
+    sun_exclusion: float = 0.0
+
+
+@dataclass(frozen=True)
+class Sensors:
+    """The sensor block: the noise seed and the devices present (None when absent)."""
+
+    seed: int = 0
+    imu: Imu = None
+    star_tracker: StarTracker = None
+
+
+@dataclass(frozen=True)
 class Attitude:
     """Initial attitude: 3-2-1 angles (rad) of stack w.r.t. ``frame``; ω (rad/s) of stack
     w.r.t. eci in stack axes."""
@@ -219,6 +271,8 @@ class Scenario:
     thrusters: tuple
     source: str
     text: str
+    wheels: tuple = ()
+    sensors: Sensors = Sensors()
 
     def tank_index(self, name):
         """Index of the tank called name in ``tanks``."""
@@ -273,7 +327,8 @@ class _Section:
             self.fail(f'must be finite, got {value}', key)
         if value < low or (low_open and value <= low) or value > high:
             bound = f'> {low:g}' if low_open else f'>= {low:g}'
-            rng = bound if high == math.inf else f'in [{low:g}, {high:g}]'
+            rng = bound if high == math.inf else f'in {"(" if low_open else "["}{low:g}, ' \
+                f'{high:g}]'
             self.fail(f'must be {rng}{unit and " " + unit}, got {value:g}', key)
         return value
 
@@ -712,6 +767,79 @@ def _window(w):
             and 0.0 <= w[0] < w[1] <= TIME_MAX)
 
 
+WHEEL_SPEED_MAX = 1e4  # rad/s (flywheels reach 6e3; momentum wheels 600)
+SEED_MAX = 2 ** 63 - 1
+ARCSEC = math.pi / (180.0 * 3600.0)
+
+
+def _actuators(top):
+    """actuators.reaction_wheels (thrusters: issue 11's next part)."""
+    sec = top.section('actuators', None)
+    if sec is None:
+        return ()
+    wheels = []
+    for w in sec.items('reaction_wheels') if 'reaction_wheels' in sec.data else ():
+        friction = w.section('friction', None)
+        max_torque = w.number('max_torque', low=0.0, low_open=True, high=1e4, unit='N·m')
+        max_speed = w.number('max_speed', low=0.0, low_open=True, high=WHEEL_SPEED_MAX,
+                             unit='rad/s')
+        wheel = Wheel(w.name('name'), _unit_vector(w, 'axis'),
+                      w.number('inertia', low=0.0, low_open=True, high=1e3, unit='kg·m²'),
+                      max_torque, max_speed,
+                      w.number('initial_speed', 0.0, low=-max_speed, high=max_speed,
+                               unit='rad/s'),
+                      friction.number('coulomb', 0.0, low=0.0, high=max_torque, unit='N·m')
+                      if friction else 0.0,
+                      friction.number('viscous', 0.0, low=0.0, high=1e3, unit='N·m·s/rad')
+                      if friction else 0.0)
+        if friction:
+            friction.done()
+        w.done()
+        if wheel.name in [o.name for o in wheels]:
+            w.fail(f'duplicate wheel name {wheel.name!r}', 'name')
+        wheels.append(wheel)
+    sec.done()
+    return tuple(wheels)
+
+
+def _sensors(top):
+    """sensors: {seed, imu, star_tracker}."""
+    sec = top.section('sensors', None)
+    if sec is None:
+        return Sensors()
+    seed = sec.raw('seed', 0)
+    if type(seed) is not int or not 0 <= seed <= SEED_MAX:
+        sec.fail(f'must be an integer in [0, 2^63 - 1], got {_show(seed)}', 'seed')
+    imu = sec.section('imu', None)
+    if imu is not None:
+        density = dict(low=0.0, high=1.0)
+        imu_spec = Imu(
+            imu.number('rate_hz', low=0.0, low_open=True, high=1e4, unit='Hz'),
+            imu.number('gyro_noise_density', 0.0, unit='rad/s/√Hz', **density),
+            imu.number('gyro_bias_instability', 0.0, unit='rad/s', **density),
+            imu.number('gyro_random_walk', 0.0, unit='rad/s²/√Hz', **density),
+            imu.vector('initial_bias', (0.0, 0.0, 0.0), unit='rad/s', high=1.0),
+            imu.number('accel_noise_density', 0.0, low=0.0, high=10.0, unit='m/s²/√Hz'),
+            imu.vector('position', (0.0, 0.0, 0.0)))
+        imu.done()
+        imu = imu_spec
+    tracker = sec.section('star_tracker', None)
+    if tracker is not None:
+        spec = StarTracker(
+            tracker.number('rate_hz', low=0.0, low_open=True, high=1e3, unit='Hz'),
+            tracker.number('noise_cross_arcsec', 0.0, low=0.0, high=3600.0,
+                           unit='arcsec') * ARCSEC,
+            tracker.number('noise_roll_arcsec', 0.0, low=0.0, high=3600.0,
+                           unit='arcsec') * ARCSEC,
+            _unit_vector(tracker, 'boresight', (0.0, 0.0, 1.0)),
+            math.radians(tracker.number('sun_exclusion_deg', 0.0, low=0.0, high=90.0,
+                                        unit='deg')))
+        tracker.done()
+        tracker = spec
+    sec.done()
+    return Sensors(seed, imu, tracker)
+
+
 def _check_inertia(scenario, source):
     """Reject mass distributions whose inertia about the COM is singular at any fill."""
     model = mass_model(scenario)
@@ -723,12 +851,29 @@ def _check_inertia(scenario, source):
         fuel = fuel0.copy()
         fuel[i] -= x
         fuel[j] += x
-        moments = np.linalg.eigvalsh(model.properties(fuel).inertia)
+        inertia = model.properties(fuel).inertia
+        moments = np.linalg.eigvalsh(inertia)
+        _check_wheels(scenario, inertia, x, source)
         if moments[0] <= 1e-9 * moments[-1]:
             raise ScenarioError(
                 f'{source}: bodies: the inertia about the centre of mass is singular '
                 f'(principal moments {np.round(moments, 6).tolist()} kg·m² with {x:g} kg moved): '
                 'all mass lies on one line; give the bodies a box or cylinder shape')
+
+
+def _check_wheels(scenario, inertia, x, source):
+    """The wheels' spin inertia is part of the bodies' inertia: I_C − Σ J e eᵀ (the stack
+    with its wheels' rotors free) must stay positive definite."""
+    if not scenario.wheels:
+        return
+    reduced = inertia - sum(w.inertia * np.outer(w.axis, w.axis) for w in scenario.wheels)
+    moments = np.linalg.eigvalsh(reduced)
+    if moments[0] <= 1e-9 * np.linalg.eigvalsh(inertia)[-1]:
+        raise ScenarioError(
+            f'{source}: actuators.reaction_wheels: the wheels\' spin inertia is part of the '
+            'bodies\' inertia, and it exceeds it (the stack without its rotors would have '
+            f'principal moments {np.round(moments, 6).tolist()} kg·m² with {x:g} kg moved); '
+            'lower the wheel inertia')
 
 
 # --------------------------------------------------------------------------- loading
@@ -802,11 +947,13 @@ def scenario_from_dict(data, source='<scenario>', text=None):
     attitude = _attitude(top, orbit)
     environment = _environment(top, orbit)
     thrusters = _thrusters(top, bodies, environment)
+    wheels = _actuators(top)
+    sensors = _sensors(top)
     top.done()
     if text is None:
         text = yaml.safe_dump(data, sort_keys=False)
     scenario = Scenario(name, description.strip(), bodies, tanks, transfer, orbit, attitude,
-                        environment, thrusters, source, text)
+                        environment, thrusters, source, text, wheels, sensors)
     _check_inertia(scenario, source)
     return scenario
 

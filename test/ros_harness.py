@@ -9,11 +9,12 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from refuel_ros.environment.model import SOURCES
-from refuel_ros.messages import output_topics
+from refuel_ros.messages import IMU, STAR_TRACKER, TYPES, output_topics
 from refuel_ros.ros.sim_node import SimNode
 from refuel_ros.ros.types import RclpyTypes
 
 DEADLINE_S = 20.0
+SENSOR_TOPICS = {IMU: TYPES[IMU], STAR_TRACKER: TYPES[STAR_TRACKER]}
 
 
 class Harness:
@@ -25,7 +26,8 @@ class Harness:
         self.received = {}
         types = RclpyTypes()
         sources = ('mass_flow', 'control') + SOURCES + ('total',)
-        for topic, msgtype in output_topics(sources, slosh=True).items():
+        topics = dict(output_topics(sources, slosh=True, wheels=True), **SENSOR_TOPICS)
+        for topic, msgtype in topics.items():
             self._listen(topic, types[msgtype])
         self._listen('/diagnostics', types['diagnostic_msgs/msg/DiagnosticArray'])
         params.setdefault('name_check_s', 0.0)  # each test has a domain of its own

@@ -12,30 +12,34 @@ from refuel_ros.dynamics import Simulator
 from refuel_ros.log import types, write_trajectory
 from refuel_ros.log.batch import BatchEncoder
 from refuel_ros.log.offline import absolute
-from refuel_ros.messages import CLOCK, MessageBuilder, message_columns, output_topics, stamp_ns
+from refuel_ros.messages import (
+    CLOCK, MessageBuilder, message_columns, output_topics, sensor_topics, stamp_ns)
 from refuel_ros.scenario import load_scenario
 
-CASES = ['trmm_100', 'oe_astro_nextsat', 'centaur_10']
+CASES = ['trmm_100', 'oe_astro_nextsat', 'centaur_10', 'oe_astro_nextsat_gnc']
 
 
 def _trajectory(name, seconds=20.0):
     scenario = load_scenario(name)
     sim = Simulator(scenario)
     sim.set_control_torque((0.3, -0.2, 0.1))
+    if sim.wheel_names:
+        sim.set_wheel_torques((0.1, -0.2, 0.05, 0.15))
     return scenario, sim.advance(seconds, 0.1)
 
 
 def _builder(scenario, tr):
     t = scenario.transfer
     return MessageBuilder(types.message_classes(), scenario.tank_index(t.source),
-                          scenario.tank_index(t.target), tuple(tr.torques))
+                          scenario.tank_index(t.target), tuple(tr.torques), tr.slosh_labels,
+                          tr.wheel_names)
 
 
 @pytest.mark.parametrize('name', CASES)
 def test_every_message_equals_rosbags_serialization(name):
     scenario, tr = _trajectory(name)
     builder = _builder(scenario, tr)
-    topics = output_topics(tr.torques)
+    topics = output_topics(tr.torques, wheels=bool(tr.wheel_names))
     first = tr.sample(0)
     templates = dict(builder.messages(first), **{CLOCK: builder.clock(first.t)})
     encoded = {topic: BatchEncoder(topics[topic], templates[topic]).encode(len(tr), columns)
@@ -95,9 +99,9 @@ def test_the_log_file_equals_one_written_message_by_message(name, tmp_path):
     bag_module.McapWriter, saved = LibraryWriter, bag_module.McapWriter
     try:
         builder = _builder(scenario, tr)
-        topics = output_topics(tr.torques)
+        topics = output_topics(tr.torques, wheels=bool(tr.wheel_names))
         with BagWriter(tmp_path / 'plain' / 'fast', run_metadata(scenario)) as bag:
-            for topic, msgtype in topics.items():
+            for topic, msgtype in dict(topics, **sensor_topics(scenario.sensors)).items():
                 bag.add_topic(absolute(topic), msgtype, qos=live_qos())
             bag.add_topic('/' + MARKERS, MARKERS_TYPE, qos=live_qos())
             bag.add_topic(DIAGNOSTICS, DIAGNOSTICS_TYPE, qos=[qos_profile(depth=10)])

@@ -165,7 +165,7 @@ def test_sim_node_refuses_each_hostile_file_in_one_line(corpus, ros_domain, monk
     ('fuel_1e308', 'tanks[0].fuel: must be in [0, 1e+07] kg'),
     ('omega_1e308', 'attitude.angular_velocity.0: must be in [-20, 20] rad/s'),
     ('position_1e300', 'bodies[0].position.0: must be in [-1000, 1000] m'),
-    ('rate_1e308', 'transfer.max_rate: must be in [0, 10000] kg/s'),
+    ('rate_1e308', 'transfer.max_rate: must be in (0, 10000] kg/s'),
     ('python_tag', ':1:1: not valid YAML: could not determine a constructor'),
     ('tab_indent', ':3:1: not valid YAML'),
     ('fifo', 'not a regular file'),

@@ -4,7 +4,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from refuel_ros.cli import run_simulation
+from refuel_ros.runs import run_simulation
 from refuel_ros.dynamics import Simulator
 from refuel_ros.dynamics.simulator import ATOL, RTOL
 from refuel_ros.messages import stamp_ns

@@ -51,8 +51,8 @@ def test_controller_closes_the_loop_with_sim_node_in_lockstep(ros_context):
 
 
 def test_controller_ignores_states_it_cannot_use(ros_context):
-    """NaN, zero and huge attitudes or rates from anyone on the domain: no non-finite torque
-    is ever published and the controller keeps running."""
+    """NaN, zero and huge attitudes or rates from anyone on the domain: each one is counted
+    and not acted on, no non-finite torque is ever published, the usable step is answered."""
     from geometry_msgs.msg import QuaternionStamped, Vector3Stamped
     from rclpy.node import Node
     controller = PdController(context=ros_context)
@@ -73,21 +73,30 @@ def test_controller_ignores_states_it_cannot_use(ros_context):
     try:
         spin_until(lambda: att.get_subscription_count() and rate.get_subscription_count()
                    and controller.pub.get_subscription_count())
-        bad = [(math.nan, 0, 0, 1), (0, 0, 0, 0), (math.inf, 0, 0, 1)]
-        for x, y, z, w in bad + [(0, 0, 0, 1), (1e308, 1e308, 0, 0)]:
+
+        def send(stamp, q_xyzw, omega):
             msg = QuaternionStamped()
+            msg.header.stamp.nanosec = stamp
             msg.quaternion.x, msg.quaternion.y, msg.quaternion.z, msg.quaternion.w = \
-                map(float, (x, y, z, w))
+                map(float, q_xyzw)
             att.publish(msg)
-        half = math.sqrt(0.5)  # the last one, normalised without overflow, as (w, x, y, z)
-        spin_until(lambda: controller.attitude == pytest.approx((0.0, half, half, 0.0)))
-        assert controller.ignored == len(bad) and controller.target == (1.0, 0.0, 0.0, 0.0)
-        for values in [(math.nan, 0.0, 0.0), (0.1, -0.2, 0.3), (1e308, -1e308, 0.0)]:
-            msg = Vector3Stamped()
-            msg.vector.x, msg.vector.y, msg.vector.z = values
-            rate.publish(msg)
-        spin_until(lambda: controller.ignored == len(bad) + 2)  # and two of the rates
-        spin_until(lambda: len(torques) >= 1)  # the one usable rate was answered
+            out = Vector3Stamped()
+            out.header.stamp.nanosec = stamp
+            out.vector.x, out.vector.y, out.vector.z = omega
+            rate.publish(out)
+        # steps 1-3: unusable attitudes; 4-5: unusable rates; 6: usable; 7: overflowing
+        bad = [(math.nan, 0, 0, 1), (0, 0, 0, 0), (math.inf, 0, 0, 1)]
+        for k, q in enumerate(bad, start=1):
+            send(k, q, (0.0, 0.0, 0.0))
+        send(4, (0, 0, 0, 1), (math.nan, 0.0, 0.0))
+        send(5, (0, 0, 0, 1), (math.inf, 0.0, 0.0))
+        send(6, (1e308, 1e308, 0, 0), (0.1, -0.2, 0.3))
+        send(7, (0, 0, 0, 1), (1e308, -1e308, 0.0))
+        spin_until(lambda: controller.ignored == 6 and controller.answered == 1)
+        half = math.sqrt(0.5)  # step 6's attitude, normalised without overflow, as (w, x, y, z)
+        assert controller.gnc.law.target == pytest.approx((0.0, half, half, 0.0))
+        spin_until(lambda: len(torques) >= 1)  # the one usable step was answered
+        assert len(torques) == 1 and torques[0].header.stamp.nanosec == 6
         assert all(math.isfinite(c) for m in torques for c in (m.vector.x, m.vector.y,
                                                                m.vector.z))
     finally:

@@ -13,6 +13,9 @@ WrenchStamped      force (N, 3), torque (N, 3)
 Float64MultiArray  data (N, k); ``labels`` from the first dimension's comma-separated label
 Float64            data (N,)
 Odometry           position (N, 3), orientation (N, 4) (w, x, y, z), linear (N, 3), angular (N, 3)
+JointState         position, velocity, effort (N, k); ``labels`` the joint names of the first one
+Imu                orientation (N, 4) (w, x, y, z), angular_velocity (N, 3),
+                   linear_acceleration (N, 3)
 """
 from dataclasses import dataclass, field
 
@@ -54,6 +57,11 @@ _EXTRACT = {
     'nav_msgs/msg/Odometry': lambda m: {
         'position': _xyz(m.pose.pose.position), 'orientation': _wxyz(m.pose.pose.orientation),
         'linear': _xyz(m.twist.twist.linear), 'angular': _xyz(m.twist.twist.angular)},
+    'sensor_msgs/msg/JointState': lambda m: {
+        'position': tuple(m.position), 'velocity': tuple(m.velocity), 'effort': tuple(m.effort)},
+    'sensor_msgs/msg/Imu': lambda m: {
+        'orientation': _wxyz(m.orientation), 'angular_velocity': _xyz(m.angular_velocity),
+        'linear_acceleration': _xyz(m.linear_acceleration)},
 }
 
 
@@ -79,6 +87,8 @@ def load_log(path, topics=None):
         if topic not in labels and bag.topics[topic] == 'std_msgs/msg/Float64MultiArray':
             dims = msg.layout.dim
             labels[topic] = tuple(dims[0].label.split(',')) if dims else ()
+        elif topic not in labels and bag.topics[topic] == 'sensor_msgs/msg/JointState':
+            labels[topic] = tuple(msg.name)
     to_sim = _publish_to_stamp(np.array(stamped_pub), np.array(stamped_sim))
     out = {}
     for topic, (times, values, published) in rows.items():
@@ -124,7 +134,10 @@ def to_dataframe(topic_arrays):
         if flat.shape[1] == 1:
             columns[name] = flat[:, 0]
         else:
-            names = topic_arrays.labels if name == 'data' and topic_arrays.labels else \
-                [f'{name}_{i}' for i in range(flat.shape[1])]
+            names = [f'{name}_{i}' for i in range(flat.shape[1])]
+            if name == 'data' and topic_arrays.labels:
+                names = topic_arrays.labels
+            elif topic_arrays.msgtype.endswith('/JointState'):
+                names = [f'{joint}_{name}' for joint in topic_arrays.labels]
             columns.update({n: flat[:, i] for i, n in enumerate(names)})
     return pd.DataFrame(columns, index=pd.Index(topic_arrays.t, name='t_s'))

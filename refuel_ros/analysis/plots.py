@@ -102,7 +102,8 @@ def run_figures(arrays):
 
 
 def _momentum_figures(arrays):
-    """Total angular momentum and energy (issue 10), and the slosh masses when there are."""
+    """Total angular momentum and energy (issue 10), the slosh masses and the reaction wheels
+    when there are."""
     out = []
     momentum, energy = find(arrays, 'refuel/angular_momentum'), find(arrays, 'refuel/energy')
     if momentum is not None and energy is not None:
@@ -127,6 +128,12 @@ def _momentum_figures(arrays):
                                        for i, name in enumerate(names)]),
             Panel('rate (m/s)', [Series(name, slosh.t, d[:, n + i])
                                  for i, name in enumerate(names)])]))
+    wheels = find(arrays, 'refuel/wheels')
+    if wheels is not None and wheels.labels:
+        out.append(Figure('wheels', 'Reaction wheels: speed relative to the body, motor torque', [
+            Panel(title, [Series(name, wheels.t, wheels.fields[key][:, i])
+                          for i, name in enumerate(wheels.labels)])
+            for title, key in (('speed (rad/s)', 'velocity'), ('motor torque (N·m)', 'effort'))]))
     return out
 
 

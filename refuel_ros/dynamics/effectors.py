@@ -135,6 +135,9 @@ class TransferLine:
     def derivative(self, y, accelerations):
         return ()
 
+    def jumped(self, y, jumps):
+        return y
+
 
 @dataclass(frozen=True)
 class SloshMass:
@@ -436,6 +439,19 @@ class Slosh:
     def derivative(self, y, accelerations):
         return tuple(y[self.n:]) + tuple(accelerations)
 
+    def jumped(self, y, jumps):
+        """y after an impulse: the displacements stay, the rates jump."""
+        return tuple(y[:self.n]) + tuple(a + b for a, b in zip(y[self.n:], jumps))
+
+    def com_accel(self, x, big_m, accelerations):
+        """Σ m_k s̈_k / M (m/s², stack axes): the part of c̈ the solve finds, for the slosh
+        accelerations σ̈ (the rest is Instant.com_accel and its m̈ column)."""
+        m = self.mass(x)
+        ax = ay = az = 0.0
+        for k, (ex, ey, ez), a in zip(self.owner, self.axes, accelerations):
+            ax, ay, az = ax + m[k] * a * ex, ay + m[k] * a * ey, az + m[k] * a * ez
+        return (ax / big_m, ay / big_m, az / big_m)
+
     def potential(self, x, y):
         """Spring energy ½ Σ k σ² (J)."""
         m = self.mass(x)
@@ -464,6 +480,14 @@ class Coupling:
 
     def split(self, y):
         return [y[a:b] for a, b in zip(self.offsets, self.offsets[1:])]
+
+    def initial_state(self):
+        return sum((e.initial_state() for e in self.effectors), ())
+
+    def jumped(self, y, jumps):
+        """The effector states y after an impulse's jumps (``impulse``)."""
+        return sum((e.jumped(ye, d) for e, ye, d in zip(self.effectors, self.split(y), jumps)),
+                   ())
 
     def adjust(self, inst, y):
         """Move inst's COM and inertia for the effector states y (before the environment,

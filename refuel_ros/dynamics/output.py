@@ -31,6 +31,9 @@ position          m, COM in eci (zeros without an orbit)
 velocity          m/s, COM in eci (zeros without an orbit)
 in_shadow         fraction of the Sun hidden by the Earth: 0 or 1 with the cylindrical shadow,
                   between in the conical model's penumbra (always 0 without SRP)
+wheel_speed       rad/s, each reaction wheel's speed relative to the body (``wheel_names``)
+wheel_angle       rad, each rotor's angle relative to the body, wrapped to [−π, π]
+wheel_torque      N·m, the motor torque each wheel's drive applies (after its limits)
 """
 from dataclasses import dataclass
 
@@ -39,7 +42,9 @@ import numpy as np
 _ARRAYS = ('t', 'quaternion', 'omega', 'euler_321', 'mass', 'com', 'inertia', 'fuel',
            'flow_rate', 'transferred', 'angular_momentum', 'rotational_energy',
            'kinetic_energy', 'potential_energy', 'line_momentum', 'slosh', 'position',
-           'velocity', 'in_shadow')
+           'velocity', 'in_shadow', 'wheel_speed', 'wheel_angle', 'wheel_torque')
+_PER_ITEM = ('slosh', 'wheel_speed', 'wheel_angle', 'wheel_torque')  # (N, k), k per scenario
+_LABELS = ('tank_names', 'euler_frame', 'slosh_labels', 'wheel_names')
 _MAPS = ('torques', 'forces')
 
 
@@ -71,6 +76,10 @@ class Sample:
     tank_names: tuple
     euler_frame: str
     slosh_labels: tuple = ()
+    wheel_speed: tuple = ()
+    wheel_angle: tuple = ()
+    wheel_torque: tuple = ()
+    wheel_names: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -102,6 +111,10 @@ class Trajectory:
     tank_names: tuple
     euler_frame: str
     slosh_labels: tuple = ()
+    wheel_speed: np.ndarray = None
+    wheel_angle: np.ndarray = None
+    wheel_torque: np.ndarray = None
+    wheel_names: tuple = ()
 
     def __len__(self):
         return len(self.t)
@@ -115,17 +128,16 @@ class Trajectory:
         for name in _MAPS:
             values[name] = {k: np.array([getattr(s, name)[k] for s in samples], dtype=float)
                             for k in getattr(first, name)}
-        values['slosh'] = values['slosh'].reshape(len(samples), -1)
-        return cls(tank_names=first.tank_names, euler_frame=first.euler_frame,
-                   slosh_labels=first.slosh_labels, **values)
+        for name in _PER_ITEM:
+            values[name] = values[name].reshape(len(samples), -1)
+        return cls(**_labels(first), **values)
 
     def sample(self, i):
         """Sample i (what a node publishes for one step)."""
         values = {name: _plain(getattr(self, name)[i]) for name in _ARRAYS}
         for name in _MAPS:
             values[name] = {k: tuple(v[i].tolist()) for k, v in getattr(self, name).items()}
-        return Sample(tank_names=self.tank_names, euler_frame=self.euler_frame,
-                      slosh_labels=self.slosh_labels, **values)
+        return Sample(**_labels(self), **values)
 
     def rows(self, start, stop=None):
         """Samples start..stop-1 as a Trajectory."""
@@ -136,8 +148,7 @@ class Trajectory:
         values = {name: getattr(self, name)[indices] for name in _ARRAYS}
         for name in _MAPS:
             values[name] = {k: v[indices] for k, v in getattr(self, name).items()}
-        return Trajectory(tank_names=self.tank_names, euler_frame=self.euler_frame,
-                          slosh_labels=self.slosh_labels, **values)
+        return Trajectory(**_labels(self), **values)
 
     @classmethod
     def concatenate(cls, parts):
@@ -147,8 +158,11 @@ class Trajectory:
         for name in _MAPS:
             values[name] = {k: np.concatenate([getattr(p, name)[k] for p in parts])
                             for k in getattr(first, name)}
-        return cls(tank_names=first.tank_names, euler_frame=first.euler_frame,
-                   slosh_labels=first.slosh_labels, **values)
+        return cls(**_labels(first), **values)
+
+
+def _labels(record):
+    return {name: getattr(record, name) for name in _LABELS}
 
 
 def _plain(value):

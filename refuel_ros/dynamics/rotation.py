@@ -63,10 +63,14 @@ def times_vector(a, v):
     return tuple(r[0] * v[0] + r[1] * v[1] + r[2] * v[2] for r in a)
 
 
+def transpose_times_vector(a, v):
+    """aᵀ v for a 3×3 matrix given as rows (R_NBᵀ v: eci -> stack components)."""
+    return tuple(a[0][i] * v[0] + a[1][i] * v[1] + a[2][i] * v[2] for i in range(3))
+
+
 def rotate_to_body(q, v):
     """R_NBᵀ v (inertial -> body components) for one unit quaternion q and vector v."""
-    rows = quat_rows(tuple(float(c) for c in q))
-    return tuple(rows[0][i] * v[0] + rows[1][i] * v[1] + rows[2][i] * v[2] for i in range(3))
+    return transpose_times_vector(quat_rows(tuple(float(c) for c in q)), v)
 
 
 def rotate_to_body_many(q, v):
@@ -130,3 +134,13 @@ def euler321_rates(angles, omega):
         q * cf - r * sf,
         (q * sf + r * cf) / np.cos(pitch),
     ])
+
+
+def quat_multiply(p, q):
+    """Hamilton product p ⊗ q of scalar-first quaternions (4,) arrays."""
+    pw, px, py, pz = p
+    qw, qx, qy, qz = q
+    return np.array([pw * qw - px * qx - py * qy - pz * qz,
+                     pw * qx + px * qw + py * qz - pz * qy,
+                     pw * qy - px * qz + py * qw + pz * qx,
+                     pw * qz + px * qy - py * qx + pz * qw])

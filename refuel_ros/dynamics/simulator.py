@@ -19,17 +19,20 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ..actuators.wheels import ReactionWheels
 from ..environment.model import Environment
 from ..environment.orbit import (
     R_EARTH, elements_to_state, gravity, lvlh_rows, lvlh_to_eci)
 from ..errors import InputError, SimulationError
-from .effectors import Coupling, Instant, Slosh, TransferLine, cross
-from .eom import InertiaPolynomial, quaternion_rate, rates, rk4_step
+from ..sensors.suite import Truth
+from .effectors import Coupling, Instant, Slosh, TransferLine
+from .vec import add, cross, norm, scale, sub
+from .eom import InertiaPolynomial, inverse6, quaternion_rate, rates, rk4_step
 from .mass import TransferInertia
 from .output import Sample, Trajectory
 from .rotation import (
     euler321_of_rows, euler321_to_matrix, matrix_to_quat, quat_rows, times_vector,
-    transpose_times)
+    transpose_times, transpose_times_vector)
 from .stack import FlowLimits, mass_model, slosh_labels, slosh_masses, transfer_path
 
 ZERO = (0.0, 0.0, 0.0)
@@ -79,10 +82,15 @@ class Simulator:
         self._com_shift = tuple(self._shift.tolist())
         self.ramp_s = scenario.transfer.ramp_s
         self.line, self.slosh = self._effectors(scenario, fuel0, direction, (donor, receiver))
-        self._coupling = Coupling(e for e in (self.slosh, self.line) if e is not None)
-        self._fast = self.line is None and self.slosh is None
+        self.wheels = ReactionWheels(scenario.wheels) if scenario.wheels else None
+        self.wheel_names = self.wheels.names if self.wheels else ()
+        self._coupling = Coupling(e for e in (self.slosh, self.line, self.wheels)
+                                  if e is not None)
+        self._fast = self.line is None and self.slosh is None and self.wheels is None
+        self._gyrostat = self.wheels is not None and self.line is None and self.slosh is None
         self._orbit_size = 6 if scenario.orbit else 0
-        self._eff = 8 + self._orbit_size  # effector states start here
+        self._eff = 8 + self._orbit_size  # effector states start here: slosh, then wheels
+        self._wheel_at = self._eff + (self.slosh.state_size if self.slosh else 0)
         self.slosh_labels = slosh_labels(scenario) if self.slosh else ()
         self._breaks = sorted({t for th in scenario.thrusters for w in th.schedule for t in w})
         self.reset()
@@ -118,7 +126,9 @@ class Simulator:
             orbit_state = r + v
         self.t = 0.0
         self._clock = (0.0, None, 0)  # fixed steps: t = base + k·dt, not a running sum
-        effector_state = self.slosh.initial_state() if self.slosh else ()
+        effector_state = self._coupling.initial_state()
+        if self.wheels is not None:
+            self.wheels.command((0.0,) * len(self.wheel_names))
         self._state = tuple(matrix_to_quat(r_nb).tolist()) + tuple(omega.tolist()) + (0.0,) \
             + orbit_state + effector_state
         rate = self.scenario.transfer.rate
@@ -163,11 +173,23 @@ class Simulator:
     @property
     def slosh_state(self):
         """Slosh displacements (m) then rates (m/s), in the order of ``slosh_labels``."""
-        return np.array(self._state[self._eff:])
+        return np.array(self._state[self._eff:self._wheel_at])
 
-    def set_state(self, quaternion=None, omega=None, transferred=None, slosh=None):
+    @property
+    def wheel_speeds(self):
+        """Wheel speeds relative to the body (rad/s), in the order of ``wheel_names``."""
+        return np.array(self._state[self._wheel_at:self._wheel_at + len(self.wheel_names)])
+
+    @property
+    def wheel_angles(self):
+        """Rotor angles (rad, relative to the body, unwrapped) since t = 0."""
+        return np.array(self._state[self._wheel_at + len(self.wheel_names):])
+
+    def set_state(self, quaternion=None, omega=None, transferred=None, slosh=None,
+                  wheel_speeds=None):
         """Overwrite parts of the state: q_{eci<-stack} (4,), ω (3,) rad/s, x (kg), slosh
-        displacements then rates (m, m/s) in the order of ``slosh_labels``."""
+        displacements then rates (m, m/s) in the order of ``slosh_labels``, wheel speeds
+        (rad/s) in the order of ``wheel_names``."""
         q = self.quaternion if quaternion is None else np.array(
             _finite_vector(quaternion, 'quaternion', 4))
         if not np.linalg.norm(q) > 0.0:
@@ -177,12 +199,22 @@ class Simulator:
         if not self.limits.low <= x <= self.limits.high:
             raise InputError(f'transferred mass {x} kg outside [{self.limits.low}, '
                              f'{self.limits.high}] kg')
-        effector = self._state[self._eff:]
+        effector = self._state[self._eff:self._wheel_at]
         if slosh is not None:
             effector = _finite_vector(slosh, 'slosh state', len(self.slosh_labels))
             problem = self._out_of_bounds(self._state[:self._eff] + effector)
             if problem or max(map(abs, effector), default=0.0) > SLOSH_LIMIT:
                 raise InputError(f'slosh state {list(effector)}: {problem or "too fast"}')
+        n = len(self.wheel_names)
+        speeds = self._state[self._wheel_at:]
+        if wheel_speeds is not None:
+            speeds = _finite_vector(wheel_speeds, 'wheel speeds', len(self.wheel_names))
+            for spec, v in zip(self.scenario.wheels, speeds):
+                if abs(v) > spec.max_speed:
+                    raise InputError(f'wheel {spec.name!r} speed {v:g} rad/s beyond its '
+                                     f'max_speed {spec.max_speed:g} rad/s')
+            speeds = tuple(speeds) + self._state[self._wheel_at + n:]
+        effector += speeds
         self._state = tuple((q / np.linalg.norm(q)).tolist()) + tuple(w) + (x,) \
             + self._state[8:self._eff] + tuple(effector)
 
@@ -205,6 +237,14 @@ class Simulator:
     def set_control_torque(self, torque):
         """Control torque (3,) N·m about the COM in stack axes, held until replaced."""
         self.control_torque = _finite_vector(torque, 'control torque')
+
+    def set_wheel_torques(self, torques):
+        """Motor torques (N·m) per wheel in the order of ``wheel_names``, held until replaced;
+        returns them clamped to each wheel's max_torque."""
+        if self.wheels is None:
+            raise InputError('this scenario has no reaction wheels (actuators.reaction_wheels)')
+        return self.wheels.command(_finite_vector(torques, 'wheel torques',
+                                                  len(self.wheel_names)))
 
     # ----------------------------------------------------------------------------- the flow
 
@@ -244,12 +284,8 @@ class Simulator:
         self._coupling.adjust(inst, s[self._eff:])
         terms = self._coupling.terms(inst, s[self._eff:])
         d_omega, d_rates = self._coupling.impulse(inst, terms, change)
-        eff = list(s[self._eff:])
-        if self.slosh is not None:
-            n = self.slosh.n
-            eff[n:] = [a + b for a, b in zip(eff[n:], d_rates[0])]
         self._state = s[:4] + tuple(a + b for a, b in zip(s[4:7], d_omega)) \
-            + s[7:self._eff] + tuple(eff)
+            + s[7:self._eff] + self._coupling.jumped(s[self._eff:], d_rates)
 
     # ----------------------------------------------------------------------------- dynamics
 
@@ -265,13 +301,44 @@ class Simulator:
                        com_rate=tuple(mdot * c for c in self._com_shift), com_accel=ZERO,
                        com_accel_m=self._com_shift, inertia=inertia, inertia_rate=inertia_dot)
 
-    def _derivative(self, t, state, xdot):
-        """d/dt of the full state (with an orbit): attitude, x, then r and v in eci."""
+    def _derivative(self, t, state, xdot, env=None):
+        """d/dt of the full state (with an orbit): attitude, x, then r and v in eci. env:
+        the environment stage (``_environment``) when known already."""
         x = state[7]
         inertia, inertia_dot, inverse = self._poly.at(x, xdot)
-        r_nb = quat_rows(_unit(state[:4]))
-        torque, _, orbit = self._environment(t, state, r_nb, _rows(inertia), self._com(x))
+        torque, _, orbit = env or self._environment(t, state, quat_rows(_unit(state[:4])),
+                                                    _rows(inertia), self._com(x))
         return rates(state, inertia, inertia_dot, inverse, torque) + (xdot,) + orbit
+
+    def _rhs(self, t, state, mdot, slope, env=None):
+        """d/dt of the state at flow ṁ and m̈ = slope: the rigid equations when nothing else
+        moves (the thesis's), the gyrostat's with wheels alone, else the coupled rows."""
+        if self._fast and slope == 0.0:
+            if self.environment is not None:
+                return self._derivative(t, state, mdot, env)
+            inertia, inertia_dot, inverse = self._poly.at(state[7], mdot)
+            return rates(state, inertia, inertia_dot, inverse, self.control_torque) + (mdot,)
+        if self._gyrostat and slope == 0.0:
+            return self._gyrostat_derivative(t, state, mdot, env)
+        return self._coupled(t, state, mdot, slope, env)
+
+    def _gyrostat_derivative(self, t, state, xdot, env=None):
+        """d/dt of the state when reaction wheels are the only effector and ṁ is constant:
+        the rigid ``rates`` with the rotors' spin inertia taken out of I_C and their momentum
+        and torques on the right-hand side (actuators/wheels.py). The same equations as
+        ``_coupled`` (test_wheels.py checks them equal) at less than half its cost."""
+        x = state[7]
+        inertia, inertia_dot, _ = self._poly.at(x, xdot)
+        torque, orbit = self.control_torque, ()
+        if self.environment is not None:
+            torque, _, orbit = env or self._environment(
+                t, state, quat_rows(_unit(state[:4])), _rows(inertia), self._com(x))
+        y = state[self._wheel_at:]
+        shift, net = self.wheels.gyrostat(state[4:7], y)
+        torque = (torque[0] + shift[0], torque[1] + shift[1], torque[2] + shift[2])
+        free = inverse6(tuple(a - b for a, b in zip(inertia, self.wheels.spin_inertia)))
+        body = rates(state, inertia, inertia_dot, free, torque)
+        return body + (xdot,) + orbit + self.wheels.rates(body[4:7], y, net)
 
     def _environment(self, t, state, r_nb, inertia_rows, com):
         """(control + environment torque, total force (both stack axes), ṙ and v̇ in eci) at
@@ -286,7 +353,16 @@ class Simulator:
         return torque, force, tuple(v) + tuple(
             a + f / self.total_mass for a, f in zip(gravity(r, j2=self.scenario.orbit.j2), f_eci))
 
-    def _coupled(self, t, state, mdot, mddot):
+    def _environment_of(self, sample):
+        """``_environment``'s result from a Sample of this instant (its torques and forces)."""
+        torque = sub(sample.torques['total'], sample.torques['mass_flow'])
+        force = sample.forces['total']
+        r, v = sample.position, sample.velocity
+        f_eci = times_vector(quat_rows(sample.quaternion), force)
+        g = gravity(r, j2=self.scenario.orbit.j2)
+        return torque, force, tuple(v) + tuple(a + f / self.total_mass for a, f in zip(g, f_eci))
+
+    def _coupled(self, t, state, mdot, mddot, env=None):
         """d/dt of the state with effectors (or a ramp): the coupled rows of effectors.py."""
         inst = self._instant(state, mdot, mddot)
         y = state[self._eff:]
@@ -294,8 +370,8 @@ class Simulator:
         q = _unit(state[:4])
         torque, orbit = self.control_torque, ()
         if self.environment is not None:
-            torque, force, orbit = self._environment(t, state, quat_rows(q),
-                                                     _rows(inst.inertia), inst.com)
+            torque, force, orbit = env or self._environment(t, state, quat_rows(q),
+                                                            _rows(inst.inertia), inst.com)
             inst.accel = tuple(f / self.total_mass for f in force)
         terms = self._coupling.terms(inst, y)
         w_dot, accelerations = self._coupling.accelerations(inst, terms, torque)
@@ -313,10 +389,7 @@ class Simulator:
         t, s = self.t, self._state
 
         def f(ti, y):
-            mdot = rate + slope * (ti - t0)
-            if self._fast and slope == 0.0:
-                return self._derivative(ti, y, mdot)
-            return self._coupled(ti, y, mdot, slope)
+            return self._rhs(ti, y, rate + slope * (ti - t0), slope)
         k1 = f(t, s)
         k2 = f(t + 0.5 * h, _axpy(s, 0.5 * h, k1))
         k3 = f(t + 0.5 * h, _axpy(s, 0.5 * h, k2))
@@ -455,13 +528,7 @@ class Simulator:
         t0, rate, slope = seg
         mdot = rate + slope * (t - t0)
         try:
-            if not self._fast or slope != 0.0:
-                out = self._coupled(t, state, mdot, slope)
-            elif self.environment is not None:
-                out = self._derivative(t, state, mdot)
-            else:
-                inertia, inertia_dot, inverse = self._poly.at(state[7], mdot)
-                out = rates(state, inertia, inertia_dot, inverse, self.control_torque) + (mdot,)
+            out = self._rhs(t, state, mdot, slope)
         except ARITHMETIC + (np.linalg.LinAlgError,) as exc:
             self._stop(f'{type(exc).__name__} ({exc})', t)
         total = sum(out)
@@ -479,6 +546,8 @@ class Simulator:
             names = ['q_w', 'q_x', 'q_y', 'q_z', 'omega_x', 'omega_y', 'omega_z', 'transferred']
             names += ['r_x', 'r_y', 'r_z', 'v_x', 'v_y', 'v_z'][:self._orbit_size]
             names += ['slosh ' + label for label in self.slosh_labels]
+            names += [f'wheel {n} speed' for n in self.wheel_names]
+            names += [f'wheel {n} angle' for n in self.wheel_names]
             bad = [n for n, v in zip(names, state) if not math.isfinite(v)]
             return f'{", ".join(bad[:3])} not finite'
         w = max(abs(state[4]), abs(state[5]), abs(state[6]))
@@ -522,6 +591,47 @@ class Simulator:
 
     # ----------------------------------------------------------------------------- outputs
 
+    def sensor_truth(self, point=ZERO, sample=None):
+        """What sensors sense now (sensors.suite.Truth): ω, q, the Sun direction, and the
+        specific force at point (m, stack coordinates, fixed in the structure):
+
+            f = a_ng + ω̇ × ρ + ω × (ω × ρ) − 2 ω × ċ − c̈ − R_NBᵀ (g(r + R_NB ρ) − g(r))
+
+        with ρ = point − c: the COM's non-gravitational acceleration, the point's motion
+        relative to the moving COM, and the tidal difference of gravity between them. sample:
+        this instant's ``sample()``, whose environment is then not evaluated again."""
+        t, s = self.t, self._state
+        rate, slope, _ = self._segment(t, s[7])
+        inst = self._instant(s, rate, slope)
+        self._coupling.adjust(inst, s[self._eff:])
+        q = _unit(s[:4])
+        r_nb = quat_rows(q)
+        env = None
+        if self.environment is not None:
+            env = self._environment(t, s, r_nb, _rows(inst.inertia), inst.com) \
+                if sample is None else self._environment_of(sample)
+        d = self._rhs(t, s, rate, slope, env)
+        w, w_dot = s[4:7], d[4:7]
+        c_rate = inst.com_rate
+        c_accel = add(inst.com_accel, scale(slope, inst.com_accel_m))
+        if self.slosh is not None:
+            c_accel = add(c_accel, self.slosh.com_accel(
+                s[7], inst.mass, d[self._eff + self.slosh.n:self._wheel_at]))
+        rho = sub(point, inst.com)
+        force = add(add(cross(w_dot, rho), cross(w, cross(w, rho))),
+                    scale(-1.0, add(scale(2.0, cross(w, c_rate)), c_accel)))
+        sun = None
+        if self.environment is not None:
+            push = env[1]
+            r = s[8:11]
+            at_point = add(r, times_vector(r_nb, rho))
+            j2 = self.scenario.orbit.j2
+            tidal = transpose_times_vector(r_nb, sub(gravity(at_point, j2=j2), gravity(r, j2=j2)))
+            force = add(force, sub(scale(1.0 / self.total_mass, push), tidal))
+            to_sun = sub(self.environment.sun(t), r)
+            sun = scale(1.0 / norm(to_sun), to_sun)
+        return Truth(omega=tuple(w), specific_force=force, quaternion=q, r_nb=r_nb, sun=sun)
+
     def sample(self):
         """The current state and every derived output (a Sample)."""
         return self._sample(self.t, self._state, self.flow_rate, self.control_torque)
@@ -541,6 +651,8 @@ class Simulator:
         internal = line = ZERO
         kinetic_extra = potential = 0.0
         y = state[self._eff:]
+        speeds = state[self._wheel_at:self._wheel_at + len(self.wheel_names)]
+        angles = state[self._wheel_at + len(self.wheel_names):]
         if not self._fast:
             inst = self._instant(state, rate, 0.0)
             self._coupling.adjust(inst, y)
@@ -551,6 +663,8 @@ class Simulator:
             if self.slosh is not None:
                 kinetic_extra = self.slosh.kinetic(inst, y)
                 potential = self.slosh.potential(x, y)
+            if self.wheels is not None:
+                kinetic_extra += self.wheels.kinetic(inst, speeds)
         h_body = times_vector(inertia, omega)
         torques = {'mass_flow': tuple(-c for c in times_vector(inertia_rate, omega)),
                    'control': tuple(control)}
@@ -577,9 +691,13 @@ class Simulator:
             flow_rate=rate, transferred=x, torques=torques, forces=forces,
             angular_momentum=times_vector(r_nb, tuple(a + b for a, b in zip(h_body, internal))),
             rotational_energy=rotational, kinetic_energy=rotational + kinetic_extra,
-            potential_energy=potential, line_momentum=line, slosh=tuple(y),
+            potential_energy=potential, line_momentum=line,
+            slosh=tuple(state[self._eff:self._wheel_at]), wheel_speed=tuple(speeds),
+            wheel_angle=tuple(math.remainder(a, 2.0 * math.pi) for a in angles),
+            wheel_torque=self.wheels.applied(speeds) if self.wheels else (),
             position=position, velocity=velocity, in_shadow=float(shadow),
             tank_names=self.tank_names, slosh_labels=self.slosh_labels,
+            wheel_names=self.wheel_names,
             euler_frame='lvlh' if self.environment is not None else 'eci')
 
 

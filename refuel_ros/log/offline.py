@@ -5,7 +5,8 @@ from .. import __version__
 from ..errors import RefuelError
 from ..messages import (
     CLOCK, DIAGNOSTICS, DIAGNOSTICS_TYPE, OK, WARN, MessageBuilder, message_columns,
-    output_topics, stamp_ns, stamps_ns)
+    output_topics, sensor_topics, stamp_ns, stamps_ns)
+from ..sensors.suite import SensorSuite
 from ..markers import MARKERS, MARKERS_TYPE, MarkerBuilder
 from . import types
 from .bag import BagWriter, qos_profile
@@ -35,9 +36,11 @@ def run_metadata(scenario, **info):
 
 
 def write_trajectory(path, trajectory, scenario, progress=None, events=(),
-                     markers_hz=MARKERS_HZ, **info):
+                     markers_hz=MARKERS_HZ, readings=(), **info):
     """Write every sample of trajectory to a new log directory path; returns message count.
 
+    readings: the sensors' readings of the run (runs.Run.readings), written as refuel/imu and
+    refuel/star_tracker at their stamps, as sim_node publishes them.
     progress(i, n), if given, is called as samples are written. info goes to the run metadata.
     events, the simulator's (t, reason) flow stops, go into the closing /diagnostics status.
     refuel/markers are written for the samples that start a new 1/markers_hz interval of sim
@@ -48,8 +51,13 @@ def write_trajectory(path, trajectory, scenario, progress=None, events=(),
     tr = scenario.transfer
     donor, receiver = scenario.tank_index(tr.source), scenario.tank_index(tr.target)
     builder = MessageBuilder(types.message_classes(), donor, receiver,
-                             tuple(trajectory.torques), trajectory.slosh_labels)
-    topics = output_topics(trajectory.torques, bool(trajectory.slosh_labels))
+                             tuple(trajectory.torques), trajectory.slosh_labels,
+                             trajectory.wheel_names)
+    topics = output_topics(trajectory.torques, bool(trajectory.slosh_labels),
+                           bool(trajectory.wheel_names))
+    sensors = sensor_topics(scenario.sensors)
+    suite = SensorSuite(scenario.sensors)
+    pending = list(readings)
     n = len(trajectory)
     if n == 0:
         raise RefuelError('nothing to write: the trajectory has no samples')
@@ -59,8 +67,9 @@ def write_trajectory(path, trajectory, scenario, progress=None, events=(),
     picture = MarkerBuilder(types.message_classes(), scenario)
     encoders[MARKERS] = BatchEncoder(MARKERS_TYPE, picture.markers(first))
     marked = _marker_samples(trajectory.t, markers_hz)
+    count = 0
     with BagWriter(path, run_metadata(scenario, **info)) as bag:
-        for topic, msgtype in topics.items():
+        for topic, msgtype in list(topics.items()) + list(sensors.items()):
             bag.add_topic(absolute(topic), msgtype, qos=live_qos())
         bag.add_topic(absolute(MARKERS), MARKERS_TYPE, qos=live_qos())
         bag.add_topic(DIAGNOSTICS, DIAGNOSTICS_TYPE, qos=[qos_profile(depth=10)])
@@ -69,6 +78,13 @@ def write_trajectory(path, trajectory, scenario, progress=None, events=(),
             columns = message_columns(part, donor, receiver)
             bag.write_steps([absolute(topic) for topic, _ in columns], stamps_ns(part.t),
                             [encoders[topic].encode(len(part), c) for topic, c in columns])
+            last = start + BLOCK_SAMPLES >= n
+            while pending and (last or pending[0].t <= part.t[-1]):
+                reading = pending.pop(0)
+                for topic, msg in builder.sensor_messages(reading, suite):
+                    bag.write(absolute(topic), stamp_ns(reading.t),
+                              types.serialize(msg, sensors[topic]))
+                    count += 1
             rows = np.flatnonzero(marked[start:start + BLOCK_SAMPLES]) + start
             if len(rows):
                 some = trajectory.take(rows)
@@ -79,7 +95,7 @@ def write_trajectory(path, trajectory, scenario, progress=None, events=(),
         last = trajectory.sample(n - 1)
         bag.write(DIAGNOSTICS, stamp_ns(last.t), types.serialize(
             _summary(builder, scenario, last, events), DIAGNOSTICS_TYPE))
-    return n * len(topics) + int(marked.sum()) + 1
+    return n * len(topics) + int(marked.sum()) + 1 + count
 
 
 def _marker_samples(t, hz):

@@ -3,8 +3,10 @@
 The CDR it writes is byte-compatible with rclpy's except for padding bytes, which Fast CDR
 leaves uninitialised; decoding either gives the same values.
 """
+import struct
 from functools import lru_cache
 
+from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, get_typestore
 
 from .schemas import installed_definition
@@ -39,5 +41,19 @@ def serialize(message, msgtype):
 
 
 def deserialize(data, msgtype):
-    """Message object from CDR bytes."""
-    return typestore().deserialize_cdr(data, msgtype)
+    """Message object from CDR bytes. Bytes past the message are ignored, as Fast CDR's
+    reader ignores them: rclpy sizes a message with an empty sequence of 8-byte numbers (a
+    JointState without positions) as if the sequence were aligned, and sends the difference as
+    trailing bytes (ros2/rosbag2#1025), which rosbags' own reader refuses."""
+    try:
+        return typestore().deserialize_cdr(data, msgtype)
+    except SerdeError:
+        if len(data) < 4 or data[0] != 0 or data[1] not in (0, 1):
+            raise
+        definition = typestore().get_msgdef(msgtype)
+        read = definition.deserialize_cdr_le if data[1] else definition.deserialize_cdr_be
+        try:
+            message, _ = read(data[4:], 0, definition.cls, typestore())
+        except (struct.error, UnicodeDecodeError, ValueError) as exc:
+            raise SerdeError(f'Could not deserialize {msgtype!r}: {exc}') from exc
+        return message

@@ -26,6 +26,7 @@ from rclpy._rclpy_pybind11 import RCLError
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped
+from sensor_msgs.msg import JointState
 from rcl_interfaces.msg import (
     FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult)
 from std_msgs.msg import Float64
@@ -36,9 +37,11 @@ from ..dynamics import Simulator
 from ..dynamics.stack import slosh_step_problem
 from ..errors import LogWriteError, RefuelError, fold
 from ..messages import (
-    CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, TYPES, MessageBuilder, output_topics, stamp_ns)
+    CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, TYPES, WHEEL_CMD, MessageBuilder, output_topics,
+    sensor_topics, stamp_ns)
 from ..markers import MARKERS, MarkerBuilder
 from ..scenario import DEFAULT_SCENARIO, load_scenario
+from ..sensors.suite import SensorSuite
 from .lifetime import CallbackGuard, declare, run_node, say
 from .recording import NodeRecording
 from .types import RclpyTypes
@@ -47,6 +50,8 @@ from .warnings import Recent, Throttle
 LOCKSTEP_REPUBLISH_S = 1.0  # wall seconds between re-publications while no controller answers
 ACK_WAIT_S = 2.0  # wall seconds at exit for reliable subscribers to take the last steps
 SPIN_PERIOD_S = 0.005  # running flat out, serve callbacks at least this often (wall seconds)
+WHEEL_WARN_FRACTION = 0.9  # of max_speed: /diagnostics warns of a wheel near saturation
+INPUTS = (CONTROL_TORQUE, FLOW_RATE_CMD, WHEEL_CMD)
 
 
 def _float_range(low, high, description, read_only=False):
@@ -120,13 +125,21 @@ TOPICS = (  # (name, type, out/in, content) for --help; relative names move with
      'kinetic, rotational, slosh potential energy (J)'),
     ('refuel/slosh', 'std_msgs/Float64MultiArray', 'out',
      'slosh displacement (m) and rate (m/s) per tank and axis (with slosh)'),
+    ('refuel/wheels', 'sensor_msgs/JointState', 'out',
+     'wheel speed rel. body (rad/s) as velocity, motor torque (N m) as effort (with wheels)'),
+    ('refuel/imu', 'sensor_msgs/Imu', 'out',
+     'gyro (rad/s) and specific force (m/s^2) with noise, stack; no orientation (with an IMU)'),
+    ('refuel/star_tracker', 'sensor_msgs/Imu', 'out',
+     'measured q of stack w.r.t. eci with covariance; none in a Sun outage (with a tracker)'),
     ('refuel/markers', 'visualization_msgs/MarkerArray', 'out',
      'the stack drawn in eci axes about the COM, <= markers_hz'),
     ('/clock', 'rosgraph_msgs/Clock', 'out', 'sim time, every step (publish_clock)'),
     ('/diagnostics', 'diagnostic_msgs/DiagnosticArray', 'out', '1 Hz status'),
     ('refuel/control_torque', 'geometry_msgs/Vector3Stamped', 'in',
      'N m about the COM, frame_id stack or stack_com'),
-    ('refuel/flow_rate_cmd', 'std_msgs/Float64', 'in', 'kg/s from donor to receiver'))
+    ('refuel/flow_rate_cmd', 'std_msgs/Float64', 'in', 'kg/s from donor to receiver'),
+    ('refuel/wheel_cmd', 'sensor_msgs/JointState', 'in',
+     'effort = motor torque (N m) per named wheel, stamped like control_torque'))
 SERVICES = (
     ('refuel/reset', 'std_srvs/Trigger', 'back to the scenario\'s initial state'),
     ('refuel/pause', 'std_srvs/SetBool', 'data: true pauses, false runs'),
@@ -160,6 +173,15 @@ class SimNode(Node):
         problem = slosh_step_problem(self.scenario, self.dt)
         if problem:
             self.get_logger().warning(f'{problem} (raise rate_hz)')
+        self.sensors = SensorSuite(self.scenario.sensors)
+        self._sensor_out = []  # this step's sensor messages (republished with its state)
+        for name, spec in (('imu', self.scenario.sensors.imu),
+                           ('star_tracker', self.scenario.sensors.star_tracker)):
+            if spec is not None and spec.rate_hz > p['rate_hz'] * (1.0 + 1e-9):
+                self.get_logger().warning(
+                    f'sensors.{name}.rate_hz {spec.rate_hz:g} is above rate_hz '
+                    f'{p["rate_hz"]:g}: it reads once per step (its noise per reading stays '
+                    'that of its own rate)')
         self.rtf = p['real_time_factor']
         self.lockstep = p['lockstep']
         self.lockstep_timeout = p['lockstep_timeout_s']
@@ -177,7 +199,7 @@ class SimNode(Node):
         self.slosh_labels = first.slosh_labels
         self.builder = MessageBuilder(self.types, self.scenario.tank_index(tr.source),
                                       self.scenario.tank_index(tr.target), self.torque_sources,
-                                      self.slosh_labels)
+                                      self.slosh_labels, self.sim.wheel_names)
         self.picture = MarkerBuilder(self.types, self.scenario)
         self.markers_hz = p['markers_hz']
         self._markers_due = -math.inf  # monotonic time from which the next markers may go out
@@ -219,7 +241,7 @@ class SimNode(Node):
                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.state_qos = state_qos
         self.pubs = {}
-        for topic, msgtype in output_topics(self.torque_sources, bool(self.slosh_labels)).items():
+        for topic, msgtype in self._output_topics().items():
             if topic != CLOCK:
                 self.pubs[topic] = self.create_publisher(self.types[msgtype], topic, state_qos)
         self.clock_topic = self.resolve_topic_name(CLOCK)  # after remaps (/clock:=...)
@@ -238,6 +260,9 @@ class SimNode(Node):
                 event_callbacks=events),
             FLOW_RATE_CMD: self.create_subscription(
                 Float64, FLOW_RATE_CMD, self.guard(self._on_flow_rate), 10,
+                event_callbacks=events),
+            WHEEL_CMD: self.create_subscription(
+                JointState, WHEEL_CMD, self.guard(self._on_wheel_cmd), 10,
                 event_callbacks=events)}
         self.create_service(Trigger, 'refuel/reset', self.guard(self._on_reset))
         self.create_service(SetBool, 'refuel/pause', self.guard(self._on_pause))
@@ -246,6 +271,12 @@ class SimNode(Node):
         if p['status_period_s'] > 0.0:
             self.create_timer(p['status_period_s'], self.guard(self._log_status),
                               clock=self.steady)
+
+    def _output_topics(self):
+        topics = output_topics(self.torque_sources, bool(self.slosh_labels),
+                               bool(self.sim.wheel_names))
+        topics.update(sensor_topics(self.scenario.sensors))
+        return topics
 
     def _clock_publisher(self, on):
         """/clock exists only while publish_clock is true: a silent publisher would still
@@ -257,7 +288,7 @@ class SimNode(Node):
             self.destroy_publisher(self.pubs.pop(CLOCK))
 
     def _register_recording(self):
-        for topic, msgtype in output_topics(self.torque_sources, bool(self.slosh_labels)).items():
+        for topic, msgtype in self._output_topics().items():
             name = self.clock_topic if topic == CLOCK else self.pubs[topic].topic_name
             self.recording.add_topic(name, msgtype, self.state_qos, fixed=True)
         self.recording.add_topic(self.markers_pub.topic_name,
@@ -265,9 +296,8 @@ class SimNode(Node):
                                  self.markers_pub.qos_profile, fixed=True)
         self.recording.add_topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray',
                                  self.diagnostics_pub.qos_profile)
-        for topic, msgtype in ((CONTROL_TORQUE, 'geometry_msgs/msg/Vector3Stamped'),
-                               (FLOW_RATE_CMD, 'std_msgs/msg/Float64')):
-            self.recording.add_topic(self._resolve(topic), msgtype,
+        for topic in INPUTS:
+            self.recording.add_topic(self._resolve(topic), TYPES[topic],
                                      self.inputs[topic].qos_profile)
 
     def _resolve(self, topic):
@@ -304,6 +334,11 @@ class SimNode(Node):
         self._warn(self.commands.torque(msg.header.frame_id,
                                         (msg.vector.x, msg.vector.y, msg.vector.z), stamp))
 
+    def _on_wheel_cmd(self, msg):
+        self._record_input(WHEEL_CMD, msg)
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        self._warn(self.commands.wheel_torques(msg.name, msg.effort, stamp))
+
     def _on_flow_rate(self, msg):
         self._record_input(FLOW_RATE_CMD, msg)
         self._warn(self.commands.flow(msg.data))
@@ -320,7 +355,7 @@ class SimNode(Node):
     def _unheard_publishers(self):
         """Publishers to our inputs that offer best effort: now, not ever (the QoS event
         fires once per match attempt)."""
-        return sum(1 for topic in (CONTROL_TORQUE, FLOW_RATE_CMD)
+        return sum(1 for topic in INPUTS
                    for info in self.get_publishers_info_by_topic(self._resolve(topic))
                    if info.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT)
 
@@ -332,6 +367,7 @@ class SimNode(Node):
             except LogWriteError as exc:
                 self._record_failed(exc)
         self.sim.reset()
+        self.sensors.reset()
         self._reset_run_state(keep_controller=True)
         self._publish(self.sim.sample())
         self.get_logger().info(f'reset at t = {t_before:.3f} s to the scenario\'s initial '
@@ -435,7 +471,7 @@ class SimNode(Node):
         if not self.commands.answered:
             if now - self.last_republish >= LOCKSTEP_REPUBLISH_S:
                 self.last_republish = now
-                self._publish(self.sim.sample())
+                self._publish(self.sim.sample(), fresh=False)
             return LOCKSTEP_REPUBLISH_S - (now - self.last_republish)
         remaining = self.lockstep_timeout - (now - self.await_started)
         if remaining > 0.0:
@@ -477,14 +513,31 @@ class SimNode(Node):
         if self.sim.slosh is not None:
             n = self.sim.slosh.n
             out['slosh_peak_displacement_m'] = f'{max(map(abs, sample.slosh[:n])):.6g}'
+        if self.sensors.tracker is not None:
+            out['star_tracker_outages'] = self.sensors.outages
+        for name, speed, torque in zip(self.sim.wheel_names, sample.wheel_speed,
+                                       sample.wheel_torque):
+            out[f'wheel_{name}_speed_rad_s'] = f'{speed:.9g}'
+            out[f'wheel_{name}_torque_nm'] = f'{torque:.9g}'
         return out
 
-    def _publish(self, sample):
+    def _saturating_wheels(self):
+        """Wheels beyond WHEEL_WARN_FRACTION of their max_speed."""
+        return [w.name for w, speed in zip(self.scenario.wheels, self.sim.wheel_speeds)
+                if abs(speed) > WHEEL_WARN_FRACTION * w.max_speed]
+
+    def _publish(self, sample, fresh=True):
         """Publish one step's outputs; record them all first, so that a signal landing
         mid-publish (rcl then raises) never leaves a step half-recorded. When recording, the
-        recorded bytes are what is published (serialized once, not twice)."""
+        recorded bytes are what is published (serialized once, not twice). fresh: a new step,
+        whose sensors are read (else the step's readings are sent again)."""
         out = [(CLOCK, self.builder.clock(sample.t))] if self.publish_clock else []
         out += self.builder.messages(sample)
+        if fresh:
+            readings = self.sensors.read(sample.t, stamp_ns(sample.t),
+                                         lambda: self._truth(sample))
+            self._sensor_out = self.builder.sensor_messages(readings, self.sensors)
+        out += self._sensor_out
         if self.recording is not None:
             ns = stamp_ns(sample.t)
             out = [(topic, self._record(self.pubs[topic].topic_name, ns, msg) or msg)
@@ -492,6 +545,9 @@ class SimNode(Node):
         for topic, msg in out:
             self._send(self.pubs[topic], msg)
         self._publish_markers(sample)
+
+    def _truth(self, sample):
+        return self.sim.sensor_truth(self.sensors.imu_position, sample)
 
     def _send(self, publisher, msg):
         """publish(). A reliable reader that stops taking data (a frozen or dead recorder)
@@ -545,6 +601,7 @@ class SimNode(Node):
         unheard = self._unheard_publishers()
         clock_topic = self.clock_topic
         clocks = len(self.get_publishers_info_by_topic(clock_topic))
+        saturating = self._saturating_wheels()
         warn = [w for w, on in (
             ('controller stale', self.commands.controller == 'stale'),
             ('lockstep timeouts', 'lockstep timeouts' in recent),
@@ -555,7 +612,8 @@ class SimNode(Node):
             ('callback errors', 'callback errors' in recent),
             (f'{clocks} publishers on {clock_topic}: time bases interleave (publish_clock:=false '
              'on all stacks but one, or remap /clock)', self.publish_clock and clocks > 1),
-            ('recording stopped', self.recording_error is not None)) if on]
+            ('recording stopped', self.recording_error is not None),
+            (f'wheels near saturation: {", ".join(saturating)}', saturating)) if on]
         twins = self.name_check.twins()
         error = [f'{twins} nodes named {self.get_fully_qualified_name()} on this domain']\
             if twins > 1 else []
@@ -586,7 +644,8 @@ class SimNode(Node):
         for reason in REJECTIONS:
             values[f'rejected_{reason}'] = self.commands.rejected[reason]
         values.update(self.commands.adjusted)
-        values.update({f'received_{k}': self.commands.received[k] for k in ('torque', 'flow')})
+        values.update({f'received_{k}': self.commands.received[k]
+                       for k in ('torque', 'flow', 'wheels')})
         values.update(self.input_events)
         values['publish_refused'] = self.publish_refused
         values['callback_errors'] = self.guard.count

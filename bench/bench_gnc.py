@@ -1,0 +1,133 @@
+#!/usr/bin/env python3
+"""Benchmark of the attitude hardware and the GNC loop over real DDS (issue 11; not a test).
+
+1. sim_node flat out (real_time_factor 0) with four reaction wheels, an IMU at 100 Hz and a
+   star tracker at 5 Hz (oe_astro_nextsat_gnc), against the same stack without them
+   (oe_astro_nextsat), measured in the same run; with the environment and torque-free;
+2. lockstep with pd_controller in another process (actuator wheels, feedback sensors; and
+   torque, truth): latency from publishing step k to receiving the command stamped k, and
+   lockstep steps/s.
+
+Usage: python bench/bench_gnc.py
+"""
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+import yaml
+
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+
+import rclpy  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+
+from refuel_ros.ros.sim_node import SimNode  # noqa: E402
+from refuel_ros.scenario import load_scenario  # noqa: E402
+
+STEPS = 10000
+
+
+class TimedSimNode(SimNode):
+    """SimNode that records the lockstep round trip of each step (bench only)."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.published_at = {}
+        self.round_trips = []
+
+    def _advance(self):
+        super()._advance()
+        self.published_at[self.commands.awaiting] = time.monotonic()
+
+    def _answered(self, msg):
+        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        sent = self.published_at.pop(ns, None)
+        if sent is not None:
+            self.round_trips.append(time.monotonic() - sent)
+
+    def _on_control_torque(self, msg):
+        self._answered(msg)
+        super()._on_control_torque(msg)
+
+    def _on_wheel_cmd(self, msg):
+        self._answered(msg)
+        super()._on_wheel_cmd(msg)
+
+
+def torque_free(name):
+    """Path of a built-in scenario with its environment off."""
+    data = yaml.safe_load(open(load_scenario(name).source))
+    data['environment'] = {}
+    data['name'] = name + '_torque_free'
+    path = os.path.join(tempfile.mkdtemp(), name + '_torque_free.yaml')
+    with open(path, 'w') as f:
+        yaml.safe_dump(data, f)
+    return path
+
+
+def run_node(steps, **params):
+    params.setdefault('status_period_s', 0.0)
+    params.setdefault('name_check_s', 0.0)
+    node = TimedSimNode(parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    start_steps = node.steps
+    start = time.monotonic()
+    while node.steps - start_steps < steps:
+        node.spin_once(executor)
+    wall = time.monotonic() - start
+    executor.shutdown()
+    node.destroy_node()
+    return node, steps / wall
+
+
+def controller(scenario, actuator, feedback):
+    exe = shutil.which('pd_controller', path=os.path.dirname(sys.executable))
+    return subprocess.Popen([exe, '--ros-args', '-p', f'scenario:={scenario}', '-p',
+                             f'actuator:={actuator}', '-p', f'feedback:={feedback}',
+                             '--log-level', 'warn'], env=os.environ.copy())
+
+
+def percentiles(values_s):
+    v = np.asarray(values_s) * 1e3
+    return f'p50 {np.percentile(v, 50):.3f} ms, p99 {np.percentile(v, 99):.3f} ms, ' \
+           f'max {v.max():.3f} ms'
+
+
+def main():
+    import domain_coordinator
+    with domain_coordinator.domain_id() as domain:
+        os.environ['ROS_DOMAIN_ID'] = str(domain)
+        rclpy.init()
+        print('| measurement | result |')
+        print('|---|---|')
+        for label, base, gnc in (
+                ('mission environment', 'oe_astro_nextsat', 'oe_astro_nextsat_gnc'),
+                ('torque-free', torque_free('oe_astro_nextsat'),
+                 torque_free('oe_astro_nextsat_gnc'))):
+            _, bare = run_node(STEPS, scenario=base, real_time_factor=0.0)
+            _, full = run_node(STEPS, scenario=gnc, real_time_factor=0.0)
+            print(f'| flat out, {label}: without / with 4 wheels, IMU 100 Hz, star tracker '
+                  f'5 Hz | {bare:.0f} / {full:.0f} steps/s ({full / bare:.2f}x) |')
+        for actuator, feedback in (('wheels', 'sensors'), ('torque', 'truth')):
+            proc = controller('oe_astro_nextsat_gnc', actuator, feedback)
+            try:
+                node, rate = run_node(5000, scenario='oe_astro_nextsat_gnc',
+                                      real_time_factor=0.0, lockstep=True,
+                                      lockstep_timeout_s=10.0)
+            finally:
+                proc.terminate()
+                proc.wait()
+            print(f'| lockstep, pd_controller in another process ({actuator}, {feedback}): '
+                  f'state -> command | {percentiles(node.round_trips[1:])}; {rate:.0f} '
+                  f'steps/s, {node.lockstep_timeouts} timeouts |')
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    sys.exit(main())

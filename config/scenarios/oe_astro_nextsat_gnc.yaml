@@ -1,0 +1,29 @@
+# oe_astro_nextsat with the attitude hardware a controller faces (issue 11): four reaction wheels,
+# an IMU and a star tracker on ASTRO. Mass properties, transfer, orbit and environment are the thesis case's.
+# Values: [V] confirmed, [U] unconfirmed, [P] proposed (PHYSICS.md §5.1, §5.5).
+version: 1
+name: oe_astro_nextsat_gnc
+description: Orbital Express ASTRO -> NextSat with four reaction wheels (pyramid), an IMU and a star tracker on ASTRO
+bodies:   # as oe_astro_nextsat; the wheels' mass and spin inertia are part of ASTRO's [P]
+  - {name: astro,   mass: 700.0, shape: {type: box, size: [1.8, 1.8, 1.8]}, position: [-0.9, 0.0, 0.0]}
+  - {name: nextsat, mass: 200.0, shape: {type: box, size: [1.0, 1.0, 1.0]}, position: [0.5, 0.0, 0.0]}
+tanks:
+  - {name: donor,    body: astro,   model: uniform, capacity: 300.0, fuel: 252.0}
+  - {name: receiver, body: nextsat, model: uniform, capacity: 45.0,  fuel: 26.0}
+transfer: {from: donor, to: receiver, rate: 0.01, max_rate: 0.05, amount: 14.5}
+orbit: {altitude: 490.0e3, inclination_deg: 46.0, epoch: "2007-04-01T00:00:00Z"}
+attitude: {frame: lvlh, euler_321_deg: [0.0, 0.0, 0.0], angular_velocity: [0.0, 0.01, 0.005]}
+environment: {gravity_gradient: true, drag: {cd: 2.2}, srp: true, plume: false}
+actuators:
+  # 12 N m s class wheels (J 0.02 kg m², 6000 rpm, 0.2 N m) in a pyramid, 54.74° from +x [P]
+  reaction_wheels:
+    - {name: rw1, axis: [1.0,  1.0,  1.0], inertia: 0.02, max_torque: 0.2, max_speed: 628.3, friction: {coulomb: 5.0e-4, viscous: 2.0e-6}}
+    - {name: rw2, axis: [1.0, -1.0,  1.0], inertia: 0.02, max_torque: 0.2, max_speed: 628.3, friction: {coulomb: 5.0e-4, viscous: 2.0e-6}}
+    - {name: rw3, axis: [1.0, -1.0, -1.0], inertia: 0.02, max_torque: 0.2, max_speed: 628.3, friction: {coulomb: 5.0e-4, viscous: 2.0e-6}}
+    - {name: rw4, axis: [1.0,  1.0, -1.0], inertia: 0.02, max_torque: 0.2, max_speed: 628.3, friction: {coulomb: 5.0e-4, viscous: 2.0e-6}}
+sensors:
+  seed: 7
+  # navigation-grade gyro (0.005 deg/sqrt(h) ARW, 0.005 deg/h bias instability) at 100 Hz [P]
+  imu: {rate_hz: 100.0, gyro_noise_density: 1.45e-6, gyro_bias_instability: 2.4e-8, gyro_random_walk: 1.0e-9, initial_bias: [1.0e-5, -5.0e-6, 8.0e-6], accel_noise_density: 4.9e-4, position: [-0.9, 0.3, 0.2]}
+  # 5 arcsec across, 35 arcsec about the boresight, canted 30 deg from -z (zenith) toward -y [P]
+  star_tracker: {rate_hz: 5.0, noise_cross_arcsec: 5.0, noise_roll_arcsec: 35.0, boresight: [0.0, -0.5, -0.866], sun_exclusion_deg: 30.0}

@@ -1,0 +1,1 @@
+"""Actuators the controller commands (no ROS): reaction wheels (wheels.py)."""

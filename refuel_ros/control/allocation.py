@@ -1,0 +1,52 @@
+"""Torque allocation to reaction wheels, with momentum management in the null space.
+
+A motor torque u_i on rotor i acts on the structure as −u_i e_i, so the body torque of the
+commands u (n,) is τ = −A u with A = [e_1 … e_n] (3, n). The allocation
+
+    u = −A⁺ τ_cmd − k_null · N (h_w − h_target),    N = I − A⁺ A,  h_w = J Ω (per wheel)
+
+gives τ_cmd exactly (N is the null space of A: those torques move momentum between the wheels
+and leave the stack alone) and drives the wheels' momentum toward h_target there (by default
+the least-momentum distribution, h_target = 0). With four wheels in a pyramid the null space
+is one direction, which keeps the wheels from bunching toward saturation. Within the limits
+the management takes only the room the torque leaves; a torque beyond a wheel's max_torque
+is scaled down as a whole (its direction kept) and the management waits. Dumping the
+stack's own momentum needs an external torque (thrusters), not wheels.
+"""
+import math
+
+import numpy as np
+
+
+class WheelAllocator:
+    """Allocation for the scenario's wheels (scenario.Wheel specs)."""
+
+    def __init__(self, wheels, k_null=0.1, h_target=None):
+        self.names = tuple(w.name for w in wheels)
+        self.axes = np.array([w.axis for w in wheels], dtype=float).T  # (3, n)
+        if np.linalg.matrix_rank(self.axes) < 3:
+            raise ValueError('the wheel axes do not span three dimensions: they cannot give '
+                             'an arbitrary torque')
+        self.pinv = np.linalg.pinv(self.axes)
+        self.null = np.eye(len(self.names)) - self.pinv @ self.axes
+        self.inertia = np.array([w.inertia for w in wheels], dtype=float)
+        self.max_torque = np.array([w.max_torque for w in wheels], dtype=float)
+        self.k_null = float(k_null)
+        self.h_target = np.zeros(len(self.names)) if h_target is None else np.asarray(h_target)
+
+    def motor_torques(self, torque, speeds):
+        """Motor torques (N·m, per wheel) for the body torque τ (N·m, stack axes) at wheel
+        speeds (rad/s, relative to the body)."""
+        u = -self.pinv @ np.asarray(torque, dtype=float)
+        over = np.max(np.abs(u) / self.max_torque)
+        if over >= 1.0:  # no room left: the torque, scaled down, and no management
+            return u / over
+        extra = -self.k_null * self.null @ (self.inertia * np.asarray(speeds) - self.h_target)
+        # as much of the management as fits within every wheel's limit
+        room = [(m - math.copysign(1.0, e) * t) / abs(e)
+                for t, e, m in zip(u, extra, self.max_torque) if e != 0.0]
+        return u + min([1.0] + room) * extra
+
+    def body_torque(self, motor_torques):
+        """τ = −A u (N·m, stack axes) of motor torques u."""
+        return -self.axes @ np.asarray(motor_torques, dtype=float)

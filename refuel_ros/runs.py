@@ -1,0 +1,170 @@
+"""Offline runs (no ROS, no argument parsing): the Simulator in chunks for ``refuel simulate``,
+``refuel sweep`` and ``refuel resim``; with the scenario's sensors and the example controller in
+the loop when asked (``run_loop``).
+"""
+import math
+from dataclasses import dataclass
+
+from .errors import RefuelError
+
+
+def default_duration(scenario):
+    """Nominal transfer time plus 10 % (600 s if nothing flows at the start)."""
+    tr = scenario.transfer
+    if tr.rate <= 0.0:
+        return 600.0
+    from .dynamics.stack import transfer_bounds
+    return 1.1 * transfer_bounds(scenario)[1] / tr.rate
+
+
+DURATION_MAX = 1e9  # s
+SAMPLES_MAX = 1_000_000  # output samples of one run (each is a dozen messages in a log)
+STEPS_MAX = 100_000_000  # fixed steps of one run (about 40 min here)
+RTOL_RANGE = (1e-13, 1e-2)  # below, DOP853 works under round-off; above, it is no answer
+
+
+def check_run(duration, rate_hz, step, rtol):
+    """RefuelError unless the run's settings are finite and the run is of a bounded size."""
+    if not 0.0 < duration <= DURATION_MAX:
+        raise RefuelError(f'--duration must be in (0, {DURATION_MAX:g}] s, got {duration:g}')
+    if not 0.0 < rate_hz or duration * rate_hz > SAMPLES_MAX:
+        raise RefuelError(f'--rate {rate_hz:g} for {duration:g} s: need a positive rate and '
+                          f'at most {SAMPLES_MAX} samples')
+    if step is not None and (not 0.0 < step or duration / step > STEPS_MAX):
+        raise RefuelError(f'--step {step:g} for {duration:g} s: need a positive step and at '
+                          f'most {STEPS_MAX:g} steps')
+    if not RTOL_RANGE[0] <= rtol <= RTOL_RANGE[1]:
+        raise RefuelError(f'--rtol must be in [{RTOL_RANGE[0]:g}, {RTOL_RANGE[1]:g}], '
+                          f'got {rtol:g}')
+
+
+def run_simulation(sim, duration, rate_hz, step, rtol, progress):
+    """Run sim for duration s in chunks (for progress); returns the joined Trajectory."""
+    from .dynamics import Trajectory
+    check_run(duration, rate_hz, step, rtol)
+    period = 1.0 / rate_hz
+    samples = int(math.floor(duration * rate_hz + 1e-9))  # whole periods, then the rest
+    chunks = min(100, max(1, samples))
+    per_chunk = math.ceil(samples / chunks)
+    parts = []
+    done = 0
+    start = sim.t
+    rest = duration - samples * period
+    tail = rest > 1e-9 * max(1.0, duration)  # the run ends at duration, also between samples
+    while done < samples:
+        n = min(per_chunk, samples - done)
+        # chunk ends are absolute targets, so that 100 chunks end where one run would
+        target = start + (duration if done + n == samples and not tail else (done + n) * period)
+        if step:
+            part = sim.run_fixed(n * period, step, period)
+        else:
+            part = sim.advance(target - sim.t, period, rtol=rtol)
+        parts.append(part if not parts else part.rows(1))
+        done += n
+        progress(done, samples)
+    if tail:
+        rest = start + duration - sim.t
+        part = sim.run_fixed(rest, step, rest) if step else sim.advance(rest, rest, rtol=rtol)
+        parts.append(part if not parts else part.rows(1))
+    return Trajectory.concatenate(parts) if parts else Trajectory.from_samples([sim.sample()])
+
+
+@dataclass
+class Run:
+    """An offline run: the Trajectory at the output samples, every sensor reading
+    (sensors.suite.Readings) and the control effort (control.effort; None without the loop)."""
+
+    trajectory: object
+    readings: list = ()
+    effort: object = None
+    controlled: bool = False
+
+
+def simulate(sim, duration, rate_hz, step, rtol, progress, loop=None):
+    """The run ``refuel simulate`` (and ``refuel resim``) makes of sim: chunked as
+    ``run_simulation`` without sensors or controller, else ``run_loop``. loop: the controller
+    settings of cli.loop_settings (empty: none). Returns a Run."""
+    from .control.gnc import Gnc
+    from .sensors.suite import SensorSuite
+    loop = loop or {}
+    sensors = SensorSuite(sim.scenario.sensors)
+    if not loop and not sensors.present:
+        return Run(run_simulation(sim, duration, rate_hz, step, rtol, progress))
+    gnc = None
+    if loop:
+        gnc = Gnc(sim.scenario, loop['actuator'], loop['feedback'], loop['kp'], loop['kd'],
+                  loop['k_null'])
+    run = run_loop(sim, duration, rate_hz, step, rtol, progress, sensors, gnc,
+                   loop.get('control_hz'), loop.get('max_control_torque', math.inf))
+    run.controlled = gnc is not None
+    return run
+
+
+def run_loop(sim, duration, rate_hz, step, rtol, progress, sensors, gnc=None, control_hz=None,
+             max_control_torque=math.inf):
+    """Run sim for duration s one control period at a time, as sim_node in lockstep with a
+    controller answering every step: at each period's start the sensors that are due read
+    (sensors, a SensorSuite), the controller (gnc, a control.gnc.Gnc, or None) turns the
+    step's measurements into commands, which go through the node's rules (commands.py) and
+    are held over the period. Without a controller the period is the output period.
+
+    The output period (1/rate_hz) must be a whole number of control periods (1/control_hz).
+    Returns a Run."""
+    from .commands import Commands
+    from .control.effort import Effort
+    from .dynamics import Trajectory
+    from .messages import stamp_ns
+    check_run(duration, rate_hz, step, rtol)
+    period = 1.0 / (control_hz if gnc is not None else rate_hz)
+    every = round(1.0 / rate_hz / period)
+    if every < 1 or abs(every * period * rate_hz - 1.0) > 1e-9:
+        raise RefuelError(f'--rate {rate_hz:g} Hz: the output period must be a whole number '
+                          f'of control periods (--control-hz {1.0 / period:g})')
+    steps = int(math.floor(duration / period + 1e-9))
+    if steps < 1:
+        raise RefuelError(f'--duration {duration:g} s is shorter than one control period '
+                          f'({period:g} s)')
+    commands = Commands(sim, max_control_torque, 0.0, lockstep=False)
+    effort = Effort()
+    samples, readings = [], []
+    for k in range(steps + 1):
+        sample = sim.sample()
+        if k % every == 0 or k == steps:
+            samples.append(sample)
+        if k == steps:
+            break
+        reading = sensors.read(sim.t, stamp_ns(sim.t),
+                               lambda: sim.sensor_truth(sensors.imu_position, sample))
+        if not reading.empty:
+            readings.append(reading)
+        if gnc is not None:
+            _control(gnc, commands, sample, reading, sensors)
+        effort.add_step(sim, period)
+        if step:
+            sim.run_fixed(period, step, period)
+        else:
+            sim.advance(period, period, rtol=rtol)
+        progress(k + 1, steps)
+    return Run(Trajectory.from_samples(samples), readings, effort)
+
+
+def _control(gnc, commands, sample, reading, sensors):
+    """One controller cycle on this step's sample and readings, its command applied."""
+    from .messages import stamp_ns
+    gnc.observe_truth(sample.quaternion, sample.omega)
+    if sample.wheel_names:
+        gnc.observe_wheels(sample.wheel_speed)
+    ns = stamp_ns(sample.t)
+    t = ns * 1e-9  # the time a controller over topics reads from the stamp
+    if gnc.feedback == 'sensors':
+        if reading.gyro is not None:
+            gnc.observe_imu(t, reading.gyro)
+        if reading.attitude is not None:
+            gnc.observe_star_tracker(t, reading.attitude, sensors.tracker.covariance)
+    command = gnc.command()
+    if command is None:
+        return
+    if command.torque is not None:
+        commands.torque('stack', command.torque, ns)
+    if command.wheels is not None:
+        commands.wheel_torques(command.names, command.wheels, ns)
