@@ -35,6 +35,10 @@ RULES = [
     (r'^(\.venv/bin/refuel sweep .*)$', r'\1 --duration 20'),
     (r'^(\.venv/bin/sim_node --ros-args .*)duration_s:=600$', r'\1duration_s:=3'),
     (r'^\.venv/bin/refuel record .*$', 'background'),  # until the next command is done
+    (r'^\.venv/bin/pd_controller --ros-args .* &$', r'\g<0>'),
+    (r'^(\.venv/bin/sim_node --ros-args .*lockstep:=true.*)duration_s:=60\.0$',
+     r'\1duration_s:=3.0'),
+    (r'^kill \$!$', r'\g<0>'),
 ]
 
 

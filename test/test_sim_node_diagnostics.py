@@ -91,3 +91,18 @@ def test_saturation_is_logged_and_counted(harness):
     h.spin_until(lambda: len(h.received['refuel/torque/control']) > start + 1, step=False)
     applied = h.received['refuel/torque/control'][-1].wrench.torque
     assert (applied.x, applied.y, applied.z) == pytest.approx((0.6, 0.0, 0.8), abs=1e-15)
+
+
+@pytest.mark.ros
+def test_diagnostics_report_control_effort_and_wheels(harness):
+    """The effort figures accumulate per step from the held commands: a constant ideal torque
+    gives ∫|τ| dt = |τ| t exactly."""
+    h = harness(scenario='oe_astro_nextsat_gnc', real_time_factor=0.0, duration_s=0.5)
+    h.node.sim.set_control_torque((0.3, 0.4, 0.0))
+    h.spin_until(lambda: h.node.done)
+    h.node._publish_diagnostics()
+    values = {kv.key: kv.value for kv in h.node.last_status.values}
+    assert float(values['effort_torque_integral_nms']) == pytest.approx(0.5 * 0.5, rel=1e-12)
+    assert float(values['effort_peak_wheel_momentum_nms']) >= 0.0
+    assert float(values['effort_wheel_energy_j']) == 0.0
+    assert 'wheel_rw1_speed_rad_s' in values and 'star_tracker_outages' in values

@@ -33,6 +33,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
 
 from ..commands import Commands, REJECTIONS
+from ..control.effort import Effort
 from ..dynamics import Simulator
 from ..dynamics.stack import slosh_step_problem
 from ..errors import LogWriteError, RefuelError, fold
@@ -174,6 +175,7 @@ class SimNode(Node):
         if problem:
             self.get_logger().warning(f'{problem} (raise rate_hz)')
         self.sensors = SensorSuite(self.scenario.sensors)
+        self.effort = Effort()  # what the control cost, whoever commands (control/effort.py)
         self._sensor_out = []  # this step's sensor messages (republished with its state)
         for name, spec in (('imu', self.scenario.sensors.imu),
                            ('star_tracker', self.scenario.sensors.star_tracker)):
@@ -368,6 +370,7 @@ class SimNode(Node):
                 self._record_failed(exc)
         self.sim.reset()
         self.sensors.reset()
+        self.effort.reset()
         self._reset_run_state(keep_controller=True)
         self._publish(self.sim.sample())
         self.get_logger().info(f'reset at t = {t_before:.3f} s to the scenario\'s initial '
@@ -488,6 +491,7 @@ class SimNode(Node):
     def _advance(self):
         """One integration step, then publish its outputs."""
         self._warn(self.commands.before_step())
+        self.effort.add_step(self.sim, self.dt)
         self.sim.step(self.dt)
         self.steps += 1
         if self.sim.events and self.sim.events[-1][0] > self.sim.t - self.dt:
@@ -515,6 +519,8 @@ class SimNode(Node):
             out['slosh_peak_displacement_m'] = f'{max(map(abs, sample.slosh[:n])):.6g}'
         if self.sensors.tracker is not None:
             out['star_tracker_outages'] = self.sensors.outages
+        out.update({f'effort_{k}': f'{v:.9g}' for k, v in
+                    self.effort.values(wheels=self.sim.wheels is not None).items()})
         for name, speed, torque in zip(self.sim.wheel_names, sample.wheel_speed,
                                        sample.wheel_torque):
             out[f'wheel_{name}_speed_rad_s'] = f'{speed:.9g}'
