@@ -2,8 +2,9 @@
 """Benchmark of the attitude hardware and the GNC loop over real DDS (issue 11; not a test).
 
 1. sim_node flat out (real_time_factor 0) with four reaction wheels, an IMU at 100 Hz and a
-   star tracker at 5 Hz (oe_astro_nextsat_gnc), against the same stack without them
-   (oe_astro_nextsat), measured in the same run; with the environment and torque-free;
+   star tracker at 5 Hz (oe_astro_nextsat_gnc without its thrusters), against the same stack
+   without them (oe_astro_nextsat), measured in the same run; with the environment and
+   torque-free; then with the twelve thrusters too (the open system's coupled path);
 2. lockstep with pd_controller in another process (actuator wheels, feedback sensors; and
    torque, truth): latency from publishing step k to receiving the command stamped k, and
    lockstep steps/s.
@@ -59,12 +60,15 @@ class TimedSimNode(SimNode):
         super()._on_wheel_cmd(msg)
 
 
-def torque_free(name):
-    """Path of a built-in scenario with its environment off."""
+def variant(name, torque_free=False, thrusters=True):
+    """Path of a built-in scenario with its environment off and/or without its thrusters."""
     data = yaml.safe_load(open(load_scenario(name).source))
-    data['environment'] = {}
-    data['name'] = name + '_torque_free'
-    path = os.path.join(tempfile.mkdtemp(), name + '_torque_free.yaml')
+    if torque_free:
+        data['environment'] = {}
+    if not thrusters:
+        data['actuators'].pop('thrusters', None)
+    data['name'] = f'{name}_{int(torque_free)}{int(thrusters)}'
+    path = os.path.join(tempfile.mkdtemp(), data['name'] + '.yaml')
     with open(path, 'w') as f:
         yaml.safe_dump(data, f)
     return path
@@ -90,7 +94,8 @@ def controller(scenario, actuator, feedback):
     exe = shutil.which('pd_controller', path=os.path.dirname(sys.executable))
     return subprocess.Popen([exe, '--ros-args', '-p', f'scenario:={scenario}', '-p',
                              f'actuator:={actuator}', '-p', f'feedback:={feedback}',
-                             '--log-level', 'warn'], env=os.environ.copy())
+                             '-p', 'period_s:=0.01', '--log-level', 'warn'],
+                            env=os.environ.copy())
 
 
 def percentiles(values_s):
@@ -106,15 +111,18 @@ def main():
         rclpy.init()
         print('| measurement | result |')
         print('|---|---|')
-        for label, base, gnc in (
-                ('mission environment', 'oe_astro_nextsat', 'oe_astro_nextsat_gnc'),
-                ('torque-free', torque_free('oe_astro_nextsat'),
-                 torque_free('oe_astro_nextsat_gnc'))):
+        gnc = 'oe_astro_nextsat_gnc'
+        for label, free in (('mission environment', False), ('torque-free', True)):
+            base = variant('oe_astro_nextsat', free) if free else 'oe_astro_nextsat'
             _, bare = run_node(STEPS, scenario=base, real_time_factor=0.0)
-            _, full = run_node(STEPS, scenario=gnc, real_time_factor=0.0)
+            _, full = run_node(STEPS, scenario=variant(gnc, free, thrusters=False),
+                               real_time_factor=0.0)
+            _, rcs = run_node(STEPS, scenario=variant(gnc, free), real_time_factor=0.0)
             print(f'| flat out, {label}: without / with 4 wheels, IMU 100 Hz, star tracker '
-                  f'5 Hz | {bare:.0f} / {full:.0f} steps/s ({full / bare:.2f}x) |')
-        for actuator, feedback in (('wheels', 'sensors'), ('torque', 'truth')):
+                  f'5 Hz / and 12 thrusters | {bare:.0f} / {full:.0f} / {rcs:.0f} steps/s '
+                  f'({full / bare:.2f}x, {rcs / bare:.2f}x) |')
+        for actuator, feedback in (('wheels', 'sensors'), ('thrusters', 'truth'),
+                                   ('torque', 'truth')):
             proc = controller('oe_astro_nextsat_gnc', actuator, feedback)
             try:
                 node, rate = run_node(5000, scenario='oe_astro_nextsat_gnc',

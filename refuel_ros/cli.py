@@ -69,8 +69,8 @@ def summary(scenario, sim, tr, wall, run=None):
         + (f'external torques: {", ".join(scenario.environment.enabled())})'
            if scenario.environment.enabled() else 'torque-free: conserved up to round-off)'),
     ]
-    if sim.line is not None:
-        peak = np.linalg.norm(tr.line_momentum, axis=1).max()
+    peak = np.linalg.norm(tr.line_momentum, axis=1).max() if sim.line is not None else 0.0
+    if sim.line is not None and (peak > 0.0 or sim.rcs is None):
         lines.append(f'line h_rel    peak {peak:.6g} N m s ' + (
             '(the line misses the COM: the propellant in it carries momentum, included in H)'
             if peak > 0.0 else '(nothing flowed)'))
@@ -83,6 +83,8 @@ def summary(scenario, sim, tr, wall, run=None):
         lines.append(f'flow stopped  at t = {t:.3f} s: {reason}')
     if not sim.events and sim.flow_stop_reason and not tr.flow_rate.any():
         lines.append(f'no flow       {sim.flow_stop_reason} from the start')
+    for t, what in sim.rcs_events:
+        lines.append(f'thrusters     at t = {t:.3f} s: {what}')
     for t, what in sim.shadow_events:
         lines.append(f'shadow        at t = {t:.3f} s: {what}')
     if sim.wheels is not None:
@@ -97,10 +99,11 @@ def summary(scenario, sim, tr, wall, run=None):
         lines.append(f'sensors       {imu} IMU readings, {fixes} star tracker fixes, '
                      f'{outages} Sun outages')
     if run is not None and run.effort is not None and run.controlled:
-        values = run.effort.values(wheels=sim.wheels is not None)
+        values = run.effort.values(wheels=sim.wheels is not None, thrusters=sim.rcs is not None)
         text = {'torque_integral_nms': 'int |tau_c| dt {:.6g} N m s',
                 'peak_wheel_momentum_nms': 'peak wheel momentum {:.6g} N m s',
-                'wheel_energy_j': 'wheel energy {:.6g} J'}
+                'wheel_energy_j': 'wheel energy {:.6g} J',
+                'propellant_kg': 'thruster propellant {:.6g} kg', 'firings': '{} firings'}
         lines.append('control       ' + ', '.join(text[k].format(v) for k, v in values.items()))
     return '\n'.join(lines)
 

@@ -12,6 +12,12 @@ One place for the rules of DESIGN.md §3, used by sim_node for live inputs and b
   each effort is clamped to its wheel's max_torque; wheels not named keep their command. Stamps
   and the timeout as for torques.
 
+* thruster on-times (JointState ``name`` and ``effort``, s): names and sizes as for wheels;
+  non-finite or negative on-times are rejected; an on-time beyond the coming step is cut to it
+  (``thruster_on_time_clamped``), one shorter than the thruster's min_on_s is not fired
+  (``thruster_below_min_on``). They apply to the coming step only (pulse-width modulation:
+  every step is commanded anew); thrusters not named do not fire.
+
 In lockstep any command stamped with the awaited step's time answers that step, and further
 commands with the same stamp (a torque and a wheel command) still apply to it.
 
@@ -25,7 +31,8 @@ from .dynamics.rotation import scaled
 
 CONTROL_FRAMES = ('stack', 'stack_com')
 REJECTIONS = ('wrong_frame', 'non_finite_torque', 'non_finite_flow', 'lockstep_stamp_mismatch',
-              'no_wheels', 'unknown_wheel', 'wrong_size', 'non_finite_wheel_torque')
+              'no_wheels', 'unknown_wheel', 'wrong_size', 'non_finite_wheel_torque',
+              'no_thrusters', 'unknown_thruster', 'non_finite_on_time', 'negative_on_time')
 
 
 def saturate(values, limit):
@@ -43,8 +50,9 @@ def saturate(values, limit):
 class Commands:
     """Input state of one run: the rules above applied to ``sim``."""
 
-    def __init__(self, sim, max_torque, control_timeout, lockstep):
+    def __init__(self, sim, max_torque, control_timeout, lockstep, step_s=math.inf):
         self.sim = sim
+        self.step_s = step_s  # the coming step's length: the longest on-time
         self.max_torque = max_torque
         self.control_timeout = control_timeout
         self.lockstep = lockstep
@@ -115,6 +123,47 @@ class Commands:
         self.adjusted['wheel_torque_saturated'] += 1
         return 'wheel_torque_saturated', (f'wheel torques {_show(wanted)} N·m clamped to '
                                           f'{_show(applied)} (each wheel\'s max_torque)')
+
+    def thrusters(self, names, on_times, stamp_ns):
+        """Fire thrusters for the coming step (JointState names and efforts = on-times, s);
+        returns a (kind, text) note, or None."""
+        self.received['thrusters'] += 1
+        known = self.sim.rcs_names
+        if not known:
+            return self._reject('no_thrusters', 'thruster command ignored: this scenario has '
+                                'no thrusters (actuators.thrusters)')
+        names, on_times = list(names), list(on_times)
+        unknown = [n for n in names if n not in known]
+        if unknown:
+            return self._reject('unknown_thruster', f'thruster command names {unknown[:3]} '
+                                f'not among the thrusters {list(known)[:12]}: ignored')
+        if len(set(names)) != len(names) or len(on_times) != len(names):
+            return self._reject('wrong_size', f'thruster command with {len(names)} names '
+                                f'(unique ones expected) and {len(on_times)} on-times: ignored')
+        if not all(math.isfinite(v) for v in on_times):
+            return self._reject('non_finite_on_time', f'non-finite on-times {on_times}')
+        if min(on_times, default=0.0) < 0.0:
+            return self._reject('negative_on_time', f'negative on-times {on_times}')
+        if not self._answers(stamp_ns):
+            return self._reject('lockstep_stamp_mismatch',
+                                'lockstep: thruster command stamped for another step ignored')
+        wanted = dict(zip(names, on_times))
+        applied, notes = [], []
+        for spec in self.sim.scenario.rcs:
+            t = min(wanted.get(spec.name, 0.0), self.step_s)
+            if t < wanted.get(spec.name, 0.0):
+                self.adjusted['thruster_on_time_clamped'] += 1
+                notes.append(('thruster_on_time_clamped', f'on-time of {spec.name} cut to the '
+                              f'step, {self.step_s:g} s'))
+            if 0.0 < t < spec.min_on_s:
+                self.adjusted['thruster_below_min_on'] += 1
+                notes.append(('thruster_below_min_on', f'{spec.name}: {t:g} s is shorter than '
+                              f'its min_on_s {spec.min_on_s:g} s: not fired'))
+                t = 0.0
+            applied.append(t)
+        self.sim.fire(applied)
+        self.controller = 'fresh'
+        return notes[0] if notes else None
 
     def _answers(self, stamp_ns):
         """Lockstep: whether a command stamped stamp_ns answers the awaited step (or the one

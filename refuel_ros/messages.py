@@ -24,6 +24,7 @@ ENERGY = 'refuel/energy'
 SLOSH = 'refuel/slosh'
 WHEELS = 'refuel/wheels'
 WHEEL_CMD = 'refuel/wheel_cmd'
+THRUSTER_CMD = 'refuel/thruster_cmd'
 IMU = 'refuel/imu'
 STAR_TRACKER = 'refuel/star_tracker'
 CLOCK = '/clock'
@@ -45,6 +46,7 @@ TYPES = {
     SLOSH: 'std_msgs/msg/Float64MultiArray',
     WHEELS: 'sensor_msgs/msg/JointState',
     WHEEL_CMD: 'sensor_msgs/msg/JointState',
+    THRUSTER_CMD: 'sensor_msgs/msg/JointState',
     IMU: 'sensor_msgs/msg/Imu',
     STAR_TRACKER: 'sensor_msgs/msg/Imu',
     CLOCK: 'rosgraph_msgs/msg/Clock',

@@ -17,13 +17,13 @@ from .log import BagReader
 from .log.bag import RESET_RECORD
 from .log import types as msgtypes
 from .messages import (
-    CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, WHEEL_CMD, MessageBuilder, output_topics,
-    sensor_topics, stamp_ns)
+    CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, THRUSTER_CMD, WHEEL_CMD, MessageBuilder,
+    output_topics, sensor_topics, stamp_ns)
 from .scenario import parse_scenario
 from .sensors.suite import SensorSuite
 
 
-INPUTS = (CONTROL_TORQUE, FLOW_RATE_CMD, WHEEL_CMD)
+INPUTS = (CONTROL_TORQUE, FLOW_RATE_CMD, WHEEL_CMD, THRUSTER_CMD)
 
 
 @dataclass
@@ -121,9 +121,9 @@ def _collect_messages(pairs, ns, rebuilt):
 
 def _rerun_node(sim, builder, meta, inputs, recorded):
     lockstep = meta.get('lockstep') == 'True'
-    commands = Commands(sim, float(meta.get('max_control_torque', 'inf')),
-                        float(meta.get('control_timeout_s', '0')), lockstep)
     dt = 1.0 / float(meta['rate_hz'])
+    commands = Commands(sim, float(meta.get('max_control_torque', 'inf')),
+                        float(meta.get('control_timeout_s', '0')), lockstep, step_s=dt)
     last = max(max(by_time) for by_time in recorded.values())
     rebuilt = {}
     pending = sorted(inputs, key=lambda item: item[0])  # stable: file order within a step
@@ -155,8 +155,10 @@ def _apply(commands, topic, message):
     if topic == CONTROL_TORQUE:
         commands.torque(message.header.frame_id,
                         (message.vector.x, message.vector.y, message.vector.z), stamp)
-    else:
+    elif topic == WHEEL_CMD:
         commands.wheel_torques(message.name, message.effort, stamp)
+    else:
+        commands.thrusters(message.name, message.effort, stamp)
 
 
 def _rerun_offline(sim, builder, meta):

@@ -93,7 +93,7 @@ def simulate(sim, duration, rate_hz, step, rtol, progress, loop=None):
     gnc = None
     if loop:
         gnc = Gnc(sim.scenario, loop['actuator'], loop['feedback'], loop['kp'], loop['kd'],
-                  loop['k_null'])
+                  loop['k_null'], period=1.0 / loop['control_hz'])
     run = run_loop(sim, duration, rate_hz, step, rtol, progress, sensors, gnc,
                    loop.get('control_hz'), loop.get('max_control_torque', math.inf))
     run.controlled = gnc is not None
@@ -124,7 +124,7 @@ def run_loop(sim, duration, rate_hz, step, rtol, progress, sensors, gnc=None, co
     if steps < 1:
         raise RefuelError(f'--duration {duration:g} s is shorter than one control period '
                           f'({period:g} s)')
-    commands = Commands(sim, max_control_torque, 0.0, lockstep=False)
+    commands = Commands(sim, max_control_torque, 0.0, lockstep=False, step_s=period)
     effort = Effort()
     samples, readings = [], []
     for k in range(steps + 1):
@@ -168,3 +168,5 @@ def _control(gnc, commands, sample, reading, sensors):
         commands.torque('stack', command.torque, ns)
     if command.wheels is not None:
         commands.wheel_torques(command.names, command.wheels, ns)
+    if command.thrusters is not None:
+        commands.thrusters(command.names, command.thrusters, ns)

@@ -189,6 +189,25 @@ class Wheel:
 
 
 @dataclass(frozen=True)
+class RcsThruster:
+    """An attitude-control thruster that burns propellant: nozzle position (m, stack), exhaust
+    direction (unit, stack axes; the force on the stack is −thrust · direction), thrust (N),
+    specific impulse (s), the tank it draws from, the shortest firing it can make (s), and the
+    plume's cosine exponent and specular fraction (for impingement, with ``plume``)."""
+
+    name: str
+    body: str
+    position: tuple
+    direction: tuple
+    thrust: float
+    isp: float
+    tank: str
+    min_on_s: float = 0.0
+    exponent: float = 5.0
+    specular: float = 0.0
+
+
+@dataclass(frozen=True)
 class Imu:
     """Rate gyro and accelerometer: output rate (Hz), gyro angle random walk N (rad/s/√Hz),
     bias instability B (rad/s), rate random walk K (rad/s²/√Hz), initial bias (rad/s, stack
@@ -273,6 +292,7 @@ class Scenario:
     text: str
     wheels: tuple = ()
     sensors: Sensors = Sensors()
+    rcs: tuple = ()
 
     def tank_index(self, name):
         """Index of the tank called name in ``tanks``."""
@@ -772,11 +792,11 @@ SEED_MAX = 2 ** 63 - 1
 ARCSEC = math.pi / (180.0 * 3600.0)
 
 
-def _actuators(top):
-    """actuators.reaction_wheels (thrusters: issue 11's next part)."""
+def _actuators(top, bodies, tanks, transfer):
+    """actuators: {reaction_wheels, thrusters}."""
     sec = top.section('actuators', None)
     if sec is None:
-        return ()
+        return (), ()
     wheels = []
     for w in sec.items('reaction_wheels') if 'reaction_wheels' in sec.data else ():
         friction = w.section('friction', None)
@@ -798,8 +818,45 @@ def _actuators(top):
         if wheel.name in [o.name for o in wheels]:
             w.fail(f'duplicate wheel name {wheel.name!r}', 'name')
         wheels.append(wheel)
+    rcs = _rcs(sec, bodies, tanks, transfer) if 'thrusters' in sec.data else ()
     sec.done()
-    return tuple(wheels)
+    return tuple(wheels), rcs
+
+
+ISP_MAX = 1e4  # s (ion engines reach 5e3)
+ON_TIME_MAX = 10.0  # s, minimum impulse bit's on-time
+
+
+def _rcs(sec, bodies, tanks, transfer):
+    """actuators.thrusters: RCS thrusters that burn propellant from a tank of their own."""
+    body_names = [b.name for b in bodies]
+    tank_names = [t.name for t in tanks]
+    out = []
+    for th in sec.items('thrusters'):
+        body = th.string('body')
+        if body not in body_names:
+            th.fail(f'no body named {_show(body)} (bodies: {", ".join(body_names)})', 'body')
+        tank = th.string('tank')
+        if tank not in tank_names:
+            th.fail(f'no tank named {_show(tank)} (tanks: {", ".join(tank_names)})', 'tank')
+        if tank in (transfer.source, transfer.target):
+            th.fail(f'tank {tank!r} feeds the transfer; thrusters draw from a tank of their own '
+                    '(add one, e.g. an RCS tank on the same body)', 'tank')
+        if any(t.slosh is not None for t in tanks):
+            th.fail('thrusters with slosh masses in the scenario are not supported yet',
+                    'tank')
+        thruster = RcsThruster(
+            th.name('name'), body, th.vector('position'), _unit_vector(th, 'direction'),
+            th.number('thrust', low=0.0, low_open=True, high=THRUST_MAX, unit='N'),
+            th.number('isp', low=0.0, low_open=True, high=ISP_MAX, unit='s'), tank,
+            th.number('min_on_s', 0.0, low=0.0, high=ON_TIME_MAX, unit='s'),
+            th.number('exponent', 5.0, low=0.0, high=50.0),
+            th.number('specular', 0.0, low=0.0, high=1.0))
+        th.done()
+        if thruster.name in [o.name for o in out]:
+            th.fail(f'duplicate thruster name {thruster.name!r}', 'name')
+        out.append(thruster)
+    return tuple(out)
 
 
 def _sensors(top):
@@ -947,13 +1004,13 @@ def scenario_from_dict(data, source='<scenario>', text=None):
     attitude = _attitude(top, orbit)
     environment = _environment(top, orbit)
     thrusters = _thrusters(top, bodies, environment)
-    wheels = _actuators(top)
+    wheels, rcs = _actuators(top, bodies, tanks, transfer)
     sensors = _sensors(top)
     top.done()
     if text is None:
         text = yaml.safe_dump(data, sort_keys=False)
     scenario = Scenario(name, description.strip(), bodies, tanks, transfer, orbit, attitude,
-                        environment, thrusters, source, text, wheels, sensors)
+                        environment, thrusters, source, text, wheels, sensors, rcs)
     _check_inertia(scenario, source)
     return scenario
 

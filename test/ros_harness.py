@@ -25,7 +25,7 @@ class Harness:
         self.probe = Node('probe', context=context)
         self.received = {}
         types = RclpyTypes()
-        sources = ('mass_flow', 'control') + SOURCES + ('total',)
+        sources = ('mass_flow', 'control', 'thrusters', 'jet_damping') + SOURCES + ('total',)
         topics = dict(output_topics(sources, slosh=True, wheels=True), **SENSOR_TOPICS)
         for topic, msgtype in topics.items():
             self._listen(topic, types[msgtype])

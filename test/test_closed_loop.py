@@ -48,7 +48,8 @@ def _offline(actuator, feedback):
                     1e-11, lambda d, t: None, loop)
 
 
-@pytest.mark.parametrize('actuator, feedback', [('wheels', 'sensors'), ('torque', 'truth')])
+@pytest.mark.parametrize('actuator, feedback', [('wheels', 'sensors'), ('thrusters', 'truth'),
+                                                ('torque', 'truth')])
 def test_lockstep_loop_over_dds_detumbles_and_equals_the_offline_loop(
         ros_domain, tmp_path, actuator, feedback):
     log = tmp_path / 'loop'
@@ -56,7 +57,8 @@ def test_lockstep_loop_over_dds_detumbles_and_equals_the_offline_loop(
                   'real_time_factor:=0.0', f'rate_hz:={RATE_HZ}', f'duration_s:={DURATION_S}',
                   'lockstep_timeout_s:=30.0', f'record:={log}', 'status_period_s:=0.0')
     controller = _start('pd_controller', ros_domain, f'scenario:={SCENARIO}',
-                        f'actuator:={actuator}', f'feedback:={feedback}')
+                        f'actuator:={actuator}', f'feedback:={feedback}',
+                        f'period_s:={1.0 / RATE_HZ}')
     try:
         node.reader.wait_for('duration 60 s reached', timeout=240)
         node.wait(timeout=60)
@@ -78,6 +80,11 @@ def test_lockstep_loop_over_dds_detumbles_and_equals_the_offline_loop(
     assert np.array_equal(omega.fields['vector'][first], run.trajectory.omega)
     w = np.linalg.norm(run.trajectory.omega, axis=1)
     assert w[-1] < 0.25 * w[0]
+    if actuator == 'thrusters':
+        fuel = arrays['/refuel/mass_properties'].fields['mass']
+        assert fuel[-1] < fuel[0]  # propellant left through the nozzles
+        assert np.array_equal(fuel[np.unique(arrays['/refuel/mass_properties'].t,
+                                             return_index=True)[1]], run.trajectory.mass)
     if actuator == 'wheels':
         wheels = arrays['/refuel/wheels']
         assert np.array_equal(wheels.fields['velocity'][np.unique(wheels.t, return_index=True)[1]],

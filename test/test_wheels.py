@@ -350,9 +350,14 @@ def test_gyrostat_shortcut_equals_the_coupled_rows(name):
     """The wheels-only derivative (rates with I_C − Σ J e eᵀ) against the general coupled
     solve of effectors.py, at states with the wheels spinning and commanded."""
     from refuel_ros.scenario import load_scenario
-    sc = load_scenario(name) if name.startswith('oe') else with_wheels(
-        line_scenario(omega=(0.01, -0.02, 0.03), line=((-2.0, 0.0, 0.0), (2.0, 0.0, 0.0)),
-                      line_mass=0.0), pyramid())
+    if name.startswith('oe'):  # without its thrusters (they make it an open system)
+        data = yaml.safe_load(load_scenario(name).text)
+        del data['actuators']['thrusters']
+        sc = parse_scenario(yaml.safe_dump(data), name)
+    else:
+        sc = with_wheels(line_scenario(omega=(0.01, -0.02, 0.03),
+                                       line=((-2.0, 0.0, 0.0), (2.0, 0.0, 0.0)),
+                                       line_mass=0.0), pyramid())
     sim = Simulator(sc)
     assert sim._gyrostat
     sim.set_wheel_torques((0.1, -0.15, 0.05, 0.2))

@@ -1,15 +1,18 @@
 # oe_astro_nextsat with the attitude hardware a controller faces (issue 11): four reaction wheels,
-# an IMU and a star tracker on ASTRO. Mass properties, transfer, orbit and environment are the thesis case's.
+# twelve 1 N hydrazine thrusters in six couples fed by a tank of their own, an IMU and a star
+# tracker on ASTRO. Masses, transfer, orbit and environment are the thesis case's (30 kg of
+# ASTRO's 252 kg are the thrusters').
 # Values: [V] confirmed, [U] unconfirmed, [P] proposed (PHYSICS.md §5.1, §5.5).
 version: 1
 name: oe_astro_nextsat_gnc
-description: Orbital Express ASTRO -> NextSat with four reaction wheels (pyramid), an IMU and a star tracker on ASTRO
+description: Orbital Express ASTRO -> NextSat with reaction wheels, RCS thrusters, an IMU and a star tracker on ASTRO
 bodies:   # as oe_astro_nextsat; the wheels' mass and spin inertia are part of ASTRO's [P]
   - {name: astro,   mass: 700.0, shape: {type: box, size: [1.8, 1.8, 1.8]}, position: [-0.9, 0.0, 0.0]}
   - {name: nextsat, mass: 200.0, shape: {type: box, size: [1.0, 1.0, 1.0]}, position: [0.5, 0.0, 0.0]}
 tanks:
-  - {name: donor,    body: astro,   model: uniform, capacity: 300.0, fuel: 252.0}
+  - {name: donor,    body: astro,   model: uniform, capacity: 300.0, fuel: 222.0}  # 252 kg less the RCS load [P]
   - {name: receiver, body: nextsat, model: uniform, capacity: 45.0,  fuel: 26.0}
+  - {name: rcs,      body: astro,   model: sphere, radius: 0.2, position: [-0.9, 0.0, 0.0], capacity: 40.0, fuel: 30.0}  # ASTRO's attitude-control hydrazine [P]
 transfer: {from: donor, to: receiver, rate: 0.01, max_rate: 0.05, amount: 14.5}
 orbit: {altitude: 490.0e3, inclination_deg: 46.0, epoch: "2007-04-01T00:00:00Z"}
 attitude: {frame: lvlh, euler_321_deg: [0.0, 0.0, 0.0], angular_velocity: [0.0, 0.01, 0.005]}
@@ -21,6 +24,20 @@ actuators:
     - {name: rw2, axis: [1.0, -1.0,  1.0], inertia: 0.02, max_torque: 0.2, max_speed: 628.3, friction: {coulomb: 5.0e-4, viscous: 2.0e-6}}
     - {name: rw3, axis: [1.0, -1.0, -1.0], inertia: 0.02, max_torque: 0.2, max_speed: 628.3, friction: {coulomb: 5.0e-4, viscous: 2.0e-6}}
     - {name: rw4, axis: [1.0,  1.0, -1.0], inertia: 0.02, max_torque: 0.2, max_speed: 628.3, friction: {coulomb: 5.0e-4, viscous: 2.0e-6}}
+  # 1 N, Isp 220 s, 20 ms minimum on-time, in couples (no net force) about +-x, +-y, +-z [P]
+  thrusters:
+    - {name: px1, body: astro, position: [-0.9,  0.9,  0.0], direction: [0.0, 0.0, -1.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
+    - {name: px2, body: astro, position: [-0.9, -0.9,  0.0], direction: [0.0, 0.0,  1.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
+    - {name: mx1, body: astro, position: [-0.9,  0.9,  0.0], direction: [0.0, 0.0,  1.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
+    - {name: mx2, body: astro, position: [-0.9, -0.9,  0.0], direction: [0.0, 0.0, -1.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
+    - {name: py1, body: astro, position: [-0.9,  0.0,  0.9], direction: [-1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
+    - {name: py2, body: astro, position: [-0.9,  0.0, -0.9], direction: [ 1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
+    - {name: my1, body: astro, position: [-0.9,  0.0,  0.9], direction: [ 1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
+    - {name: my2, body: astro, position: [-0.9,  0.0, -0.9], direction: [-1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
+    - {name: pz1, body: astro, position: [-0.9,  0.9,  0.0], direction: [ 1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
+    - {name: pz2, body: astro, position: [-0.9, -0.9,  0.0], direction: [-1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
+    - {name: mz1, body: astro, position: [-0.9,  0.9,  0.0], direction: [-1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
+    - {name: mz2, body: astro, position: [-0.9, -0.9,  0.0], direction: [ 1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
 sensors:
   seed: 7
   # navigation-grade gyro (0.005 deg/sqrt(h) ARW, 0.005 deg/h bias instability) at 100 Hz [P]

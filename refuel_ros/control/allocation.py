@@ -50,3 +50,35 @@ class WheelAllocator:
     def body_torque(self, motor_torques):
         """τ = −A u (N·m, stack axes) of motor torques u."""
         return -self.axes @ np.asarray(motor_torques, dtype=float)
+
+
+class ThrusterAllocator:
+    """Torque allocation to on/off thrusters by pulse-width modulation.
+
+    Over a control period Δ, thruster j fired for t_j delivers the angular impulse b_j t_j,
+    b_j = (p_j − c) × F_j its torque about the COM c. The on-times solve the bounded least
+    squares min |B t − τ Δ| with 0 ≤ t_j ≤ Δ (scipy's lsq_linear), so opposed thrusters are
+    not fired against each other; an on-time below the thruster's min_on_s is not fired (the
+    minimum impulse bit), which leaves a dead band around zero torque.
+    """
+
+    def __init__(self, thrusters, com):
+        self.names = tuple(t.name for t in thrusters)
+        self.min_on = np.array([t.min_on_s for t in thrusters], dtype=float)
+        c = np.asarray(com, dtype=float)
+        self.columns = np.array([np.cross(np.asarray(t.position) - c,
+                                          -t.thrust * np.asarray(t.direction))
+                                 for t in thrusters]).T  # (3, n) N·m per thruster
+        if np.linalg.matrix_rank(self.columns) < 3:
+            raise ValueError('the thrusters\' torques do not span three dimensions')
+
+    def on_times(self, torque, period):
+        """On-times (s, per thruster) over a period (s) for the torque (N·m, stack axes)."""
+        from scipy.optimize import lsq_linear
+        target = np.asarray(torque, dtype=float) * period
+        if not np.any(target):
+            return np.zeros(len(self.names))
+        t = lsq_linear(self.columns, target, bounds=(0.0, period), method='bvls').x
+        t = np.clip(t, 0.0, period)
+        t[t < np.maximum(self.min_on, 1e-9 * period)] = 0.0
+        return t

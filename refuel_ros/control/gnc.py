@@ -5,30 +5,34 @@ process, so both compute the same commands from the same numbers.
 Feedback ``truth`` takes the attitude and rate as sim_node publishes them; ``sensors`` takes
 the IMU's gyro and the star tracker through the multiplicative EKF (mekf.py), which starts at
 the first star tracker fix. The PD law (pd.py) gives a torque; the actuator ``torque`` sends it
-as it is (the ideal refuel/control_torque), ``wheels`` allocates it to the reaction wheels
-(allocation.py).
+as it is (the ideal refuel/control_torque), ``wheels`` allocates it to the reaction wheels,
+``thrusters`` to on-times of the RCS thrusters over the control period (allocation.py; lever
+arms about the COM of t = 0).
 """
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..dynamics.stack import mass_model
 from ..errors import RefuelError
-from .allocation import WheelAllocator
+from .allocation import ThrusterAllocator, WheelAllocator
 from .mekf import Mekf
 from .pd import PdLaw
 
-ACTUATORS = ('torque', 'wheels')
+ACTUATORS = ('torque', 'wheels', 'thrusters')
 FEEDBACKS = ('truth', 'sensors')
 PD_DEFAULTS = {'kp': 2.0, 'kd': 200.0, 'k_null': 0.1}  # N·m/rad, N·m·s/rad, 1/s
 
 
 @dataclass(frozen=True)
 class Command:
-    """What to send: a torque (N·m, stack axes) for refuel/control_torque, or motor torques
-    (N·m per wheel, in ``names`` order) for refuel/wheel_cmd."""
+    """What to send: a torque (N·m, stack axes) for refuel/control_torque, motor torques
+    (N·m per wheel, in ``names`` order) for refuel/wheel_cmd, or on-times (s per thruster,
+    in ``names`` order) for refuel/thruster_cmd."""
 
     torque: tuple = None
     wheels: tuple = None
+    thrusters: tuple = None
     names: tuple = ()
 
 
@@ -36,7 +40,7 @@ class Gnc:
     """The example GNC loop for one scenario (its wheels and sensors)."""
 
     def __init__(self, scenario, actuator='torque', feedback='truth', kp=2.0, kd=200.0,
-                 k_null=0.1, target=None):
+                 k_null=0.1, target=None, period=None):
         if actuator not in ACTUATORS:
             raise RefuelError(f'actuator must be one of {", ".join(ACTUATORS)}, got '
                               f'{actuator!r}')
@@ -54,6 +58,21 @@ class Gnc:
                 self.allocator = WheelAllocator(scenario.wheels, k_null)
             except ValueError as exc:
                 raise RefuelError(f'actuator wheels: {exc}') from None
+        self.thruster_allocator = None
+        self.period = period
+        if actuator == 'thrusters':
+            if not scenario.rcs:
+                raise RefuelError(f'actuator thrusters: scenario {scenario.name} has no '
+                                  'actuators.thrusters')
+            if not (period and period > 0.0):
+                raise RefuelError('actuator thrusters needs the control period (the node\'s '
+                                  'step, 1 / rate_hz)')
+            fuel = np.array([t.fuel for t in scenario.tanks])
+            com = mass_model(scenario).properties(fuel).com
+            try:
+                self.thruster_allocator = ThrusterAllocator(scenario.rcs, com)
+            except ValueError as exc:
+                raise RefuelError(f'actuator thrusters: {exc}') from None
         self.estimator = None
         if feedback == 'sensors':
             sensors = scenario.sensors
@@ -101,6 +120,10 @@ class Gnc:
         torque = self.law.torque(q, omega)
         if torque is None:
             return None
+        if self.thruster_allocator is not None:
+            times = self.thruster_allocator.on_times(torque, self.period)
+            return Command(thrusters=tuple(float(t) for t in times),
+                           names=self.thruster_allocator.names)
         if self.allocator is None:
             return Command(torque=torque)
         speeds = self.speeds if self.speeds is not None else (0.0,) * len(self.allocator.names)

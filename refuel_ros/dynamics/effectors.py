@@ -543,6 +543,11 @@ class Coupling:
         d_omega = sym_times(inverse6(self._reduced(inst, terms)), rot)
         return d_omega, [t.back(d_omega, jump, True) if t.back else () for t in terms]
 
+    def kick(self, inst, terms, dh):
+        """(Δω, [Δ rates]) for a step dh of the effectors' momentum over an instant."""
+        d_omega = sym_times(inverse6(self._reduced(inst, terms)), _scale(-1.0, dh))
+        return d_omega, [t.back(d_omega, 0.0, True) if t.back else () for t in terms]
+
     @staticmethod
     def _reduced(inst, terms):
         """I_C − Σ G B⁻¹ R: the hub's inertia with the effectors' own motion eliminated."""

@@ -19,6 +19,7 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ..actuators.thrusters import Thrusters
 from ..actuators.wheels import ReactionWheels
 from ..environment.model import Environment
 from ..environment.orbit import (
@@ -84,13 +85,21 @@ class Simulator:
         self.line, self.slosh = self._effectors(scenario, fuel0, direction, (donor, receiver))
         self.wheels = ReactionWheels(scenario.wheels) if scenario.wheels else None
         self.wheel_names = self.wheels.names if self.wheels else ()
-        self._coupling = Coupling(e for e in (self.slosh, self.line, self.wheels)
+        self.rcs = Thrusters(scenario.rcs, list(self.tank_names), self.model.tank_position,
+                             self.model.tank_unit_inertia, (donor, receiver)) \
+            if scenario.rcs else None
+        self.rcs_names = self.rcs.names if self.rcs else ()
+        # the thrusters first: the others' terms need the COM of what the burn leaves
+        self._coupling = Coupling(e for e in (self.rcs, self.slosh, self.line, self.wheels)
                                   if e is not None)
-        self._fast = self.line is None and self.slosh is None and self.wheels is None
-        self._gyrostat = self.wheels is not None and self.line is None and self.slosh is None
+        self._fast = self.line is None and self.slosh is None and self.wheels is None \
+            and self.rcs is None
+        self._gyrostat = self.wheels is not None and self.line is None and self.slosh is None \
+            and self.rcs is None
         self._orbit_size = 6 if scenario.orbit else 0
-        self._eff = 8 + self._orbit_size  # effector states start here: slosh, then wheels
-        self._wheel_at = self._eff + (self.slosh.state_size if self.slosh else 0)
+        self._eff = 8 + self._orbit_size  # effector states: burned propellant or slosh, wheels
+        self._wheel_at = self._eff + (self.slosh.state_size if self.slosh else 0) \
+            + (self.rcs.state_size if self.rcs else 0)
         self.slosh_labels = slosh_labels(scenario) if self.slosh else ()
         self._breaks = sorted({t for th in scenario.thrusters for w in th.schedule for t in w})
         self.reset()
@@ -98,7 +107,8 @@ class Simulator:
     def _effectors(self, scenario, fuel0, direction, flowing):
         """The line (None when h_rel ≡ 0: collinear, the thesis's case) and the slosh masses."""
         line = TransferLine(transfer_path(scenario))
-        if not (any(line.lever(self._com0)) or any(cross(self._com_shift, line.span))):
+        if not (any(line.lever(self._com0)) or any(cross(self._com_shift, line.span))
+                or scenario.rcs):  # a burn moves the COM off the line
             line = None  # exactly zero at every fill: keep the thesis's equations bit for bit
         masses = slosh_masses(scenario)
         slosh = Slosh(masses, fuel0, direction, self.model.tank_position,
@@ -137,6 +147,11 @@ class Simulator:
         self.flow_command = rate
         self.control_torque = ZERO
         self.events = []  # (t, reason) each time the flow stopped at a limit
+        self.rcs_events = []  # (t, 'thruster tank rcs empty')
+        self._offs = []  # (t, thruster index): when the firing thrusters stop
+        self.firings = 0  # thruster firings commanded (one per thruster and command)
+        if self.rcs is not None:
+            self.rcs.firing = [False] * len(self.rcs_names)
         self.shadow_events = []  # (t, 'umbra entry' ...) located by adaptive runs
         self._side = {}  # shadow boundary -> +1 on the sunlit side, -1 beyond it
 
@@ -158,7 +173,22 @@ class Simulator:
     @property
     def fuel(self):
         """Propellant per tank (nt,) kg, in scenario order."""
-        return np.array(self._fuel0) + self.transferred * np.array(self._fuel_direction)
+        return np.array(self._fuel_of(self._state))
+
+    def _fuel_of(self, state):
+        fuel = [f + state[7] * d for f, d in zip(self._fuel0, self._fuel_direction)]
+        if self.rcs is not None:
+            for k, b in zip(self.rcs.tanks, state[self._eff:self._eff + self.rcs.state_size]):
+                fuel[k] -= b
+        return tuple(fuel)
+
+    @property
+    def mass(self):
+        """Total mass now (kg): less than at t = 0 by the propellant the thrusters burned."""
+        return self.total_mass - sum(self._burned(self._state))
+
+    def _burned(self, state):
+        return state[self._eff:self._eff + self.rcs.state_size] if self.rcs else ()
 
     @property
     def flow_rate(self):
@@ -245,6 +275,98 @@ class Simulator:
             raise InputError('this scenario has no reaction wheels (actuators.reaction_wheels)')
         return self.wheels.command(_finite_vector(torques, 'wheel torques',
                                                   len(self.wheel_names)))
+
+    def fire(self, on_times):
+        """Fire the RCS thrusters (``rcs_names`` order) from now for on_times s each (0: not);
+        each stops at the end of its on-time or when its tank runs dry, whichever is first.
+        Returns the on-times applied (0 for a thruster whose tank is empty)."""
+        if self.rcs is None:
+            raise InputError('this scenario has no thrusters (actuators.thrusters)')
+        times = _finite_vector(on_times, 'thruster on-times', len(self.rcs_names))
+        if min(times) < 0.0:
+            raise InputError(f'thruster on-times must be >= 0 s, got {list(times)}')
+        fuel = self.fuel
+        applied = tuple(v if v > 0.0 and fuel[self.rcs.tanks[k]] > 0.0 else 0.0
+                        for v, k in zip(times, self.rcs.tank_of))
+        self.firings += sum(1 for v in applied if v > 0.0)
+        self._switch([v > 0.0 for v in applied])
+        self._offs = sorted((self.t + v, j) for j, v in enumerate(applied) if v > 0.0)
+        return applied
+
+    @property
+    def firing_plan(self):
+        """[(thruster index, sim time its firing ends)] of the thrusters firing now."""
+        return [(j, t) for t, j in self._offs]
+
+    def thruster_torques(self):
+        """Each RCS thruster's torque when it fires (N·m about the COM now, stack axes)."""
+        s = self._state
+        inst = self._instant(s, self.flow_rate, 0.0)
+        self._coupling.adjust(inst, s[self._eff:])
+        return [cross(sub(spec.position, inst.com), scale(-spec.thrust, spec.direction))
+                for spec in self.rcs.specs]
+
+    def _switch(self, firing):
+        """Set which thrusters fire. ṁ_j steps, and with it the feed lines' momentum: applied
+        as the impulse that keeps the whole momentum continuous (``_kick``)."""
+        old = self.rcs.firing
+        if list(firing) == list(old):
+            return
+        s = self._state
+        inst = self._instant(s, self.flow_rate, 0.0)
+        self._coupling.adjust(inst, s[self._eff:])
+        com = inst.com
+        dh = ZERO
+        for j, (was, now) in enumerate(zip(old, firing)):
+            if was != now:
+                dh = add(dh, scale(1.0 if now else -1.0, self.rcs.feed_momentum(com, j)))
+        self.rcs.firing = list(firing)
+        self._kick(dh)
+
+    def _kick(self, dh):
+        """Apply a step dh (N·m·s, stack axes) of the effectors' momentum over an instant:
+        Δω = −(I_C − Σ G B⁻¹ R)⁻¹ dh, and the effectors' own jumps (effectors.Coupling)."""
+        if not any(dh):
+            return
+        s = self._state
+        y = s[self._eff:]
+        inst = self._instant(s, self.flow_rate, 0.0)
+        self._coupling.adjust(inst, y)
+        terms = self._coupling.terms(inst, y)
+        d_omega, jumps = self._coupling.kick(inst, terms, dh)
+        self._state = s[:4] + add(s[4:7], d_omega) + s[7:self._eff] \
+            + self._coupling.jumped(y, jumps)
+
+    def _rcs_break(self):
+        """Sim time of the next thruster switch: an on-time's end or a tank running dry."""
+        if self.rcs is None or not any(self.rcs.firing):
+            return math.inf
+        t = self._offs[0][0] if self._offs else math.inf
+        fuel = self.fuel
+        for k, m in zip(self.rcs.tanks, self.rcs.tank_flows()):
+            if m > 0.0:
+                t = min(t, self.t + fuel[k] / m)
+        return t
+
+    def _rcs_switches(self):
+        """At a thruster switch: end the on-times due now, stop the thrusters of a dry tank
+        (its burned mass set to exactly what it held) and log it."""
+        if self.rcs is None or not any(self.rcs.firing):
+            return
+        firing = list(self.rcs.firing)
+        while self._offs and self._offs[0][0] <= self.t + 1e-12:
+            firing[self._offs.pop(0)[1]] = False
+        fuel = self.fuel
+        burned = list(self._burned(self._state))
+        for i, (k, m) in enumerate(zip(self.rcs.tanks, self.rcs.tank_flows())):
+            if m > 0.0 and fuel[k] <= 1e-12 * max(1.0, self._fuel0[k]):
+                burned[i] = self._fuel0[k]
+                firing = [f and self.rcs.tank_of[j] != i for j, f in enumerate(firing)]
+                self.rcs_events.append((self.t, f'thruster tank {self.tank_names[k]!r} empty'))
+        n = self.rcs.state_size
+        self._state = self._state[:self._eff] + tuple(burned) + self._state[self._eff + n:]
+        self._offs = [(t, j) for t, j in self._offs if firing[j]]
+        self._switch(firing)
 
     # ----------------------------------------------------------------------------- the flow
 
@@ -340,18 +462,27 @@ class Simulator:
         body = rates(state, inertia, inertia_dot, free, torque)
         return body + (xdot,) + orbit + self.wheels.rates(body[4:7], y, net)
 
-    def _environment(self, t, state, r_nb, inertia_rows, com):
+    def _environment(self, t, state, r_nb, inertia_rows, com, mass=None, push=ZERO):
         """(control + environment torque, total force (both stack axes), ṙ and v̇ in eci) at
-        one integrator stage of a run with an orbit."""
+        one integrator stage of a run with an orbit; push: the thrusters' force (N, stack),
+        mass: what the stack weighs now (kg)."""
         r, v = state[8:11], state[11:14]
-        forces, torques, _ = self.environment.evaluate(t, r, v, r_nb, inertia_rows, com)
-        torque, force = self.control_torque, ZERO
+        forces, torques, _ = self.environment.evaluate(t, r, v, r_nb, inertia_rows, com,
+                                                       self._plumes())
+        torque, force = self.control_torque, push
         for name in torques:
             torque = tuple(a + b for a, b in zip(torque, torques[name]))
             force = tuple(a + b for a, b in zip(force, forces[name]))
         f_eci = times_vector(r_nb, force)
+        inverse = 1.0 / (mass or self.total_mass)
         return torque, force, tuple(v) + tuple(
-            a + f / self.total_mass for a, f in zip(gravity(r, j2=self.scenario.orbit.j2), f_eci))
+            a + f * inverse for a, f in zip(gravity(r, j2=self.scenario.orbit.j2), f_eci))
+
+    def _plumes(self):
+        """The RCS thrusters firing now (their plumes impinge with ``plume``)."""
+        if self.rcs is None:
+            return ()
+        return tuple(s for s, on in zip(self.rcs.specs, self.rcs.firing) if on)
 
     def _environment_of(self, sample):
         """``_environment``'s result from a Sample of this instant (its torques and forces)."""
@@ -360,7 +491,7 @@ class Simulator:
         r, v = sample.position, sample.velocity
         f_eci = times_vector(quat_rows(sample.quaternion), force)
         g = gravity(r, j2=self.scenario.orbit.j2)
-        return torque, force, tuple(v) + tuple(a + f / self.total_mass for a, f in zip(g, f_eci))
+        return torque, force, tuple(v) + tuple(a + f / sample.mass for a, f in zip(g, f_eci))
 
     def _coupled(self, t, state, mdot, mddot, env=None):
         """d/dt of the state with effectors (or a ramp): the coupled rows of effectors.py."""
@@ -369,10 +500,19 @@ class Simulator:
         self._coupling.adjust(inst, y)
         q = _unit(state[:4])
         torque, orbit = self.control_torque, ()
+        push = extra = ZERO
+        if self.rcs is not None:
+            push, thrust, jet = self.rcs.loads(inst)
+            extra = add(thrust, jet)
+        if env is not None:  # a Sample's torques: the thrusters' already in
+            torque, force, orbit = env
+        elif self.environment is not None:
+            torque, force, orbit = self._environment(t, state, quat_rows(q), _rows(inst.inertia),
+                                                     inst.com, inst.mass, push)
         if self.environment is not None:
-            torque, force, orbit = env or self._environment(t, state, quat_rows(q),
-                                                            _rows(inst.inertia), inst.com)
-            inst.accel = tuple(f / self.total_mass for f in force)
+            inst.accel = tuple(f / inst.mass for f in force)
+        if env is None:
+            torque = add(torque, extra)
         terms = self._coupling.terms(inst, y)
         w_dot, accelerations = self._coupling.accelerations(inst, terms, torque)
         effector_rates = ()
@@ -413,11 +553,12 @@ class Simulator:
             while t_end - self.t > 1e-12 * dt:
                 rate, slope, seg_end = self._segment(self.t, self.transferred)
                 t_hit = self.limits.time_to_bound(rate, self.transferred, slope)
-                h = min(t_end - self.t, t_hit, seg_end - self.t)
+                h = min(t_end - self.t, t_hit, seg_end - self.t, self._rcs_break() - self.t)
                 self._rk4(h, (self.t, rate, slope))
                 self.t = t_end if h == t_end - self.t else self.t + h
                 if t_hit <= h:
                     self._stop_at_bound(rate + slope * h, self.t)
+                self._rcs_switches()
             self.t = t_end
             self._clock = (base, step_dt, k + 1)
             problem = self._out_of_bounds(self._state)
@@ -437,19 +578,20 @@ class Simulator:
             times = np.append(times, end)
         else:
             times[-1] = end  # exactly: chunked runs land on their targets
-        samples = [], [], [], []
+        samples = [], [], [], [], []
         self._clock = (self.t, None, 0)
         while True:
             rate, slope, ramp_end = self._segment(self.t, self.transferred)
             t_bound = self.t + self.limits.time_to_bound(rate, self.transferred, slope)
             t_break = next((b for b in self._breaks if b > self.t), math.inf)
-            seg_end = min(times[-1], t_bound, t_break, ramp_end)
+            seg_end = min(times[-1], t_bound, t_break, ramp_end, self._rcs_break())
             last = seg_end >= times[-1]
             mask = (times >= self.t) & ((times <= seg_end) if last else (times < seg_end))
             t0 = self.t
             self._integrate(seg_end, (t0, rate, slope), times[mask], rtol, atol, samples)
             if t_bound <= seg_end:
                 self._stop_at_bound(rate + slope * (self.t - t0), self.t)
+            self._rcs_switches()
             if last:
                 break
         self._clock = (self.t, None, 0)
@@ -464,7 +606,7 @@ class Simulator:
                              f'{dt} s')
         every = int(round(every))
         steps = int(round(duration / dt))
-        samples = [], [], [], []
+        samples = [], [], [], [], []
         self._append(samples, self.t, self._state, self.flow_rate)
         for k in range(1, steps + 1):
             self.step(dt)
@@ -545,6 +687,7 @@ class Simulator:
         if total - total != 0.0:  # NaN or inf somewhere (inf - inf is NaN)
             names = ['q_w', 'q_x', 'q_y', 'q_z', 'omega_x', 'omega_y', 'omega_z', 'transferred']
             names += ['r_x', 'r_y', 'r_z', 'v_x', 'v_y', 'v_z'][:self._orbit_size]
+            names += [f'burned {self.tank_names[k]}' for k in (self.rcs.tanks if self.rcs else ())]
             names += ['slosh ' + label for label in self.slosh_labels]
             names += [f'wheel {n} speed' for n in self.wheel_names]
             names += [f'wheel {n} angle' for n in self.wheel_names]
@@ -578,7 +721,8 @@ class Simulator:
             'nothing past this point is written')
 
     def _append(self, samples, t, y, rate):
-        for store, value in zip(samples, (t, y, rate, self.control_torque)):
+        firing = tuple(self.rcs.firing) if self.rcs is not None else ()
+        for store, value in zip(samples, (t, y, rate, self.control_torque, firing)):
             store.append(value)
 
     def _stop_at_bound(self, rate, t):
@@ -607,10 +751,13 @@ class Simulator:
         q = _unit(s[:4])
         r_nb = quat_rows(q)
         env = None
-        if self.environment is not None:
-            env = self._environment(t, s, r_nb, _rows(inst.inertia), inst.com) \
-                if sample is None else self._environment_of(sample)
+        if self.environment is not None and sample is not None:
+            env = self._environment_of(sample)
         d = self._rhs(t, s, rate, slope, env)
+        push = self.rcs.loads(inst)[0] if self.rcs is not None else ZERO
+        if self.environment is not None:
+            push = env[1] if env is not None else self._environment(
+                t, s, r_nb, _rows(inst.inertia), inst.com, inst.mass, push)[1]
         w, w_dot = s[4:7], d[4:7]
         c_rate = inst.com_rate
         c_accel = add(inst.com_accel, scale(slope, inst.com_accel_m))
@@ -620,14 +767,14 @@ class Simulator:
         rho = sub(point, inst.com)
         force = add(add(cross(w_dot, rho), cross(w, cross(w, rho))),
                     scale(-1.0, add(scale(2.0, cross(w, c_rate)), c_accel)))
+        force = add(force, scale(1.0 / inst.mass, push))
         sun = None
         if self.environment is not None:
-            push = env[1]
             r = s[8:11]
             at_point = add(r, times_vector(r_nb, rho))
             j2 = self.scenario.orbit.j2
             tidal = transpose_times_vector(r_nb, sub(gravity(at_point, j2=j2), gravity(r, j2=j2)))
-            force = add(force, sub(scale(1.0 / self.total_mass, push), tidal))
+            force = sub(force, tidal)
             to_sun = sub(self.environment.sun(t), r)
             sun = scale(1.0 / norm(to_sun), to_sun)
         return Truth(omega=tuple(w), specific_force=force, quaternion=q, r_nb=r_nb, sun=sun)
@@ -636,11 +783,18 @@ class Simulator:
         """The current state and every derived output (a Sample)."""
         return self._sample(self.t, self._state, self.flow_rate, self.control_torque)
 
-    def trajectory(self, t, states, flows, controls):
-        """Trajectory of sampled times (N,), states, applied flows (N,), torques."""
-        return Trajectory.from_samples([
-            self._sample(float(ti), tuple(float(c) for c in y), float(r), tuple(u))
-            for ti, y, r, u in zip(t, states, flows, controls)])
+    def trajectory(self, t, states, flows, controls, firings=None):
+        """Trajectory of sampled times (N,), states, applied flows (N,), torques and (with
+        thrusters) which ones fired at each sample."""
+        now = list(self.rcs.firing) if self.rcs is not None else None
+        out = []
+        for i, (ti, y, r, u) in enumerate(zip(t, states, flows, controls)):
+            if now is not None and firings:
+                self.rcs.firing = list(firings[i])
+            out.append(self._sample(float(ti), tuple(float(c) for c in y), float(r), tuple(u)))
+        if now is not None:
+            self.rcs.firing = now
+        return Trajectory.from_samples(out)
 
     def _sample(self, t, state, rate, control):
         """Outputs for one state; plain floats throughout (see rotation.py for why)."""
@@ -650,6 +804,7 @@ class Simulator:
         inertia, inertia_rate, com = _rows(i6), _rows(idot6), self._com(x)
         internal = line = ZERO
         kinetic_extra = potential = 0.0
+        mass = self.total_mass
         y = state[self._eff:]
         speeds = state[self._wheel_at:self._wheel_at + len(self.wheel_names)]
         angles = state[self._wheel_at + len(self.wheel_names):]
@@ -657,6 +812,7 @@ class Simulator:
             inst = self._instant(state, rate, 0.0)
             self._coupling.adjust(inst, y)
             inertia, inertia_rate, com = _rows(inst.inertia), _rows(inst.inertia_rate), inst.com
+            mass = inst.mass
             internal = self._coupling.internal(inst, y)
             if self.line is not None:
                 line = tuple(rate * c for c in self.line.lever(com))
@@ -669,12 +825,16 @@ class Simulator:
         torques = {'mass_flow': tuple(-c for c in times_vector(inertia_rate, omega)),
                    'control': tuple(control)}
         forces = {'mass_flow': ZERO, 'control': ZERO}
+        if self.rcs is not None:
+            push, thrust, jet = self.rcs.loads(inst)
+            torques.update(thrusters=thrust, jet_damping=jet)
+            forces.update(thrusters=push, jet_damping=ZERO)
         r_nb = quat_rows(q)
         shadow = 0.0
         if self.environment is not None:
             position, velocity = tuple(state[8:11]), tuple(state[11:14])
             env_forces, env_torques, shadow = self.environment.evaluate(
-                t, position, velocity, r_nb, inertia, com)
+                t, position, velocity, r_nb, inertia, com, self._plumes())
             torques.update(env_torques)
             forces.update(env_forces)
             r_frame = transpose_times(lvlh_rows(position, velocity), r_nb)
@@ -686,13 +846,13 @@ class Simulator:
         rotational = 0.5 * sum(w * h for w, h in zip(omega, h_body))
         return Sample(
             t=t, quaternion=q, omega=tuple(omega), euler_321=euler321_of_rows(r_frame),
-            mass=self.total_mass, com=com, inertia=inertia,
-            fuel=tuple(f + x * d for f, d in zip(self._fuel0, self._fuel_direction)),
+            mass=mass, com=com, inertia=inertia, fuel=self._fuel_of(state),
             flow_rate=rate, transferred=x, torques=torques, forces=forces,
             angular_momentum=times_vector(r_nb, tuple(a + b for a, b in zip(h_body, internal))),
             rotational_energy=rotational, kinetic_energy=rotational + kinetic_extra,
             potential_energy=potential, line_momentum=line,
-            slosh=tuple(state[self._eff:self._wheel_at]), wheel_speed=tuple(speeds),
+            slosh=tuple(y[:self.slosh.state_size]) if self.slosh else (),
+            wheel_speed=tuple(speeds),
             wheel_angle=tuple(math.remainder(a, 2.0 * math.pi) for a in angles),
             wheel_torque=self.wheels.applied(speeds) if self.wheels else (),
             position=position, velocity=velocity, in_shadow=float(shadow),

@@ -12,12 +12,12 @@ from .facets import body_facets
 from .gravity_gradient import gravity_gradient_torque
 from .orbit import MU_EARTH, OMEGA_EARTH, R_EARTH
 from .magnetic import dipole_axis_eci, dipole_field, magnetic_torque
-from .plume import plume_force_torque
+from .plume import impingement_force_torque, plume_force_torque
 from .srp import srp_force_torque
 from .sun import (
     AU, SOLAR_PRESSURE_1AU, cone_angles, cylinder_boundary, in_shadow, julian_date,
     sun_position, sunlit_fraction)
-from ..dynamics.vec import ZERO
+from ..dynamics.vec import ZERO, add
 
 SOURCES = ('gravity_gradient', 'drag', 'srp', 'plume', 'magnetic')
 
@@ -72,12 +72,13 @@ class Environment:
         """'umbra entry', 'penumbra exit', ... for a crossing of boundary."""
         return f'{boundary} {"exit" if sunlit_side else "entry"}'
 
-    def evaluate(self, t, r, v, r_nb, inertia, com):
+    def evaluate(self, t, r, v, r_nb, inertia, com, plumes=()):
         """({source: force N}, {source: torque N·m}, shadow) in stack axes; shadow is the
         fraction of the Sun hidden by the Earth (0 sunlit, 1 umbra).
 
         t: sim s; r, v: COM position and velocity (m, m/s, eci); r_nb: rows of R_{eci<-stack};
-        inertia: rows of I_C (kg·m², stack axes); com: m in stack coordinates.
+        inertia: rows of I_C (kg·m², stack axes); com: m in stack coordinates; plumes: RCS
+        thrusters firing now, whose plumes impinge on the other bodies (with ``plume``).
         """
         forces, torques = {}, {}
         shadow = 0.0
@@ -106,6 +107,10 @@ class Environment:
         if 'plume' in self.sources:
             forces['plume'], torques['plume'] = plume_force_torque(t, self.thrusters,
                                                                    self.facets, com)
+            if plumes:
+                f, tau = impingement_force_torque(plumes, self.facets, com)
+                forces['plume'], torques['plume'] = add(forces['plume'], f), add(
+                    torques['plume'], tau)
         if 'magnetic' in self.sources:
             field = dipole_field(r, dipole_axis_eci(self.epoch_jd + t / 86400.0))
             forces['magnetic'] = ZERO

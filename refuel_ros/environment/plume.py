@@ -54,10 +54,24 @@ def plume_force_torque(t, thrusters, facets, com):
         reaction = scale(-th.thrust, th.direction)
         force = add(force, reaction)
         torque = add(torque, cross(sub(th.position, com), reaction))
-        for f in facets:
-            if f.body == th.body:
-                continue
-            fi = impingement_force(th, f)
-            force = add(force, fi)
-            torque = add(torque, cross(sub(f.centroid, com), fi))
+        force, torque = _impinge(th, facets, com, force, torque)
+    return force, torque
+
+
+def impingement_force_torque(thrusters, facets, com):
+    """(force N, torque N·m about com), stack axes, of the plumes of thrusters (all firing)
+    on the facets of the bodies other than each thruster's own."""
+    force, torque = ZERO, ZERO
+    for th in thrusters:
+        force, torque = _impinge(th, facets, com, force, torque)
+    return force, torque
+
+
+def _impinge(th, facets, com, force, torque):
+    for f in facets:
+        if f.body == th.body:
+            continue
+        fi = impingement_force(th, f)
+        force = add(force, fi)
+        torque = add(torque, cross(sub(f.centroid, com), fi))
     return force, torque

@@ -16,8 +16,10 @@ message_filters' exact-time policy does):
 
 The law is control/pd.py's: τ = −kp · 2 sign(q_e,w) q_e,xyz − kd · ω toward the first attitude
 (or target_xyzw). actuator torque publishes τ on refuel/control_torque, wheels allocates it to
-the scenario's wheels on refuel/wheel_cmd. The controller needs the scenario sim_node runs (its
-wheels and sensors): pass the same ``scenario``.
+the scenario's wheels on refuel/wheel_cmd, thrusters to on-times of its RCS thrusters over the
+coming step (``period_s``, sim_node's 1 / rate_hz) on refuel/thruster_cmd. The controller
+needs the scenario sim_node runs (its wheels, thrusters and sensors): pass the same
+``scenario``.
 """
 import math
 
@@ -33,7 +35,8 @@ from ..control.pd import pd_torque  # noqa: F401 (the law, importable from here 
 from ..dynamics.rotation import normalized
 from ..errors import RefuelError
 from ..messages import (
-    ANGULAR_VELOCITY, ATTITUDE, CONTROL_TORQUE, IMU, STAR_TRACKER, WHEEL_CMD, WHEELS)
+    ANGULAR_VELOCITY, ATTITUDE, CONTROL_TORQUE, IMU, STAR_TRACKER, THRUSTER_CMD, WHEEL_CMD,
+    WHEELS)
 from ..scenario import DEFAULT_SCENARIO, load_scenario
 from ..sensors.suite import Schedule
 from .lifetime import CallbackGuard, declare, run_node, spin
@@ -55,8 +58,12 @@ PARAMETERS = {
     'target_xyzw': ([0.0, 0.0, 0.0, 1.0], ParameterDescriptor(
         description='target attitude of stack w.r.t. eci, x y z w', read_only=True)),
     'actuator': ('torque', ParameterDescriptor(
-        description='torque (refuel/control_torque) or wheels (refuel/wheel_cmd)',
-        read_only=True)),
+        description='torque (refuel/control_torque), wheels (refuel/wheel_cmd) or thrusters '
+        '(refuel/thruster_cmd)', read_only=True)),
+    'period_s': (0.01, ParameterDescriptor(
+        description="sim_node's step, 1 / rate_hz: the thrusters' pulse period",
+        read_only=True, floating_point_range=[FloatingPointRange(
+            from_value=1e-4, to_value=10.0, step=0.0)])),
     'feedback': ('truth', ParameterDescriptor(
         description='truth (refuel/attitude, angular_velocity) or sensors (refuel/imu, '
         'star_tracker through the MEKF)', read_only=True)),
@@ -74,7 +81,9 @@ TOPICS = (
     ('refuel/control_torque', 'geometry_msgs/Vector3Stamped', 'out',
      'N m about the COM, frame_id stack (actuator torque)'),
     ('refuel/wheel_cmd', 'sensor_msgs/JointState', 'out',
-     'motor torque per wheel, N m (actuator wheels)'))
+     'motor torque per wheel, N m (actuator wheels)'),
+    ('refuel/thruster_cmd', 'sensor_msgs/JointState', 'out',
+     'on-time per thruster in the coming step, s (actuator thrusters)'))
 
 
 def _stamp(msg):
@@ -92,7 +101,7 @@ class PdController(Node):
         target = None if p['hold_initial'] else _unit_wxyz(p['target_xyzw'])
         scenario = load_scenario(p['scenario'])
         self.gnc = Gnc(scenario, p['actuator'], p['feedback'], p['kp'], p['kd'], p['k_null'],
-                       target)
+                       target, period=p['period_s'])
         self.schedule = Schedule(scenario.sensors)
         self.tracker_spec = scenario.sensors.star_tracker
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -108,6 +117,7 @@ class PdController(Node):
         guard = CallbackGuard(self)
         self.pub = self.create_publisher(Vector3Stamped, CONTROL_TORQUE, 10)
         self.wheel_pub = self.create_publisher(JointState, WHEEL_CMD, 10)
+        self.thruster_pub = self.create_publisher(JointState, THRUSTER_CMD, 10)
         self.create_subscription(Vector3Stamped, ANGULAR_VELOCITY, guard(self._on_rate), 10)
         if self.gnc.feedback == 'truth':
             self.create_subscription(QuaternionStamped, ATTITUDE, guard(self._on_attitude), 10)
@@ -246,11 +256,14 @@ class PdController(Node):
             out.header.frame_id = 'stack'
             out.vector.x, out.vector.y, out.vector.z = command.torque
             self.pub.publish(out)
-        if command.wheels is not None:
-            out = JointState(name=list(command.names), effort=list(command.wheels))
+        for values, pub in ((command.wheels, self.wheel_pub),
+                            (command.thrusters, self.thruster_pub)):
+            if values is None:
+                continue
+            out = JointState(name=list(command.names), effort=list(values))
             out.header.stamp.sec, out.header.stamp.nanosec = sec, nanosec
             out.header.frame_id = 'stack'
-            self.wheel_pub.publish(out)
+            pub.publish(out)
         self.answered += 1
 
 

@@ -38,8 +38,8 @@ from ..dynamics import Simulator
 from ..dynamics.stack import slosh_step_problem
 from ..errors import LogWriteError, RefuelError, fold
 from ..messages import (
-    CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, TYPES, WHEEL_CMD, MessageBuilder, output_topics,
-    sensor_topics, stamp_ns)
+    CLOCK, CONTROL_TORQUE, FLOW_RATE_CMD, THRUSTER_CMD, TYPES, WHEEL_CMD, MessageBuilder,
+    output_topics, sensor_topics, stamp_ns)
 from ..markers import MARKERS, MarkerBuilder
 from ..scenario import DEFAULT_SCENARIO, load_scenario
 from ..sensors.suite import SensorSuite
@@ -52,7 +52,7 @@ LOCKSTEP_REPUBLISH_S = 1.0  # wall seconds between re-publications while no cont
 ACK_WAIT_S = 2.0  # wall seconds at exit for reliable subscribers to take the last steps
 SPIN_PERIOD_S = 0.005  # running flat out, serve callbacks at least this often (wall seconds)
 WHEEL_WARN_FRACTION = 0.9  # of max_speed: /diagnostics warns of a wheel near saturation
-INPUTS = (CONTROL_TORQUE, FLOW_RATE_CMD, WHEEL_CMD)
+INPUTS = (CONTROL_TORQUE, FLOW_RATE_CMD, WHEEL_CMD, THRUSTER_CMD)
 
 
 def _float_range(low, high, description, read_only=False):
@@ -140,7 +140,9 @@ TOPICS = (  # (name, type, out/in, content) for --help; relative names move with
      'N m about the COM, frame_id stack or stack_com'),
     ('refuel/flow_rate_cmd', 'std_msgs/Float64', 'in', 'kg/s from donor to receiver'),
     ('refuel/wheel_cmd', 'sensor_msgs/JointState', 'in',
-     'effort = motor torque (N m) per named wheel, stamped like control_torque'))
+     'effort = motor torque (N m) per named wheel, stamped like control_torque'),
+    ('refuel/thruster_cmd', 'sensor_msgs/JointState', 'in',
+     'effort = on-time (s) in the coming step per named thruster, stamped'))
 SERVICES = (
     ('refuel/reset', 'std_srvs/Trigger', 'back to the scenario\'s initial state'),
     ('refuel/pause', 'std_srvs/SetBool', 'data: true pauses, false runs'),
@@ -190,7 +192,7 @@ class SimNode(Node):
         self.publish_clock = p['publish_clock']
         self.duration = p['duration_s']
         self.commands = Commands(self.sim, p['max_control_torque'], p['control_timeout_s'],
-                                 self.lockstep)
+                                 self.lockstep, step_s=self.dt)
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
 
         first = self.sim.sample()
@@ -265,6 +267,9 @@ class SimNode(Node):
                 event_callbacks=events),
             WHEEL_CMD: self.create_subscription(
                 JointState, WHEEL_CMD, self.guard(self._on_wheel_cmd), 10,
+                event_callbacks=events),
+            THRUSTER_CMD: self.create_subscription(
+                JointState, THRUSTER_CMD, self.guard(self._on_thruster_cmd), 10,
                 event_callbacks=events)}
         self.create_service(Trigger, 'refuel/reset', self.guard(self._on_reset))
         self.create_service(SetBool, 'refuel/pause', self.guard(self._on_pause))
@@ -340,6 +345,11 @@ class SimNode(Node):
         self._record_input(WHEEL_CMD, msg)
         stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         self._warn(self.commands.wheel_torques(msg.name, msg.effort, stamp))
+
+    def _on_thruster_cmd(self, msg):
+        self._record_input(THRUSTER_CMD, msg)
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        self._warn(self.commands.thrusters(msg.name, msg.effort, stamp))
 
     def _on_flow_rate(self, msg):
         self._record_input(FLOW_RATE_CMD, msg)
@@ -520,7 +530,8 @@ class SimNode(Node):
         if self.sensors.tracker is not None:
             out['star_tracker_outages'] = self.sensors.outages
         out.update({f'effort_{k}': f'{v:.9g}' for k, v in
-                    self.effort.values(wheels=self.sim.wheels is not None).items()})
+                    self.effort.values(wheels=self.sim.wheels is not None,
+                                       thrusters=self.sim.rcs is not None).items()})
         for name, speed, torque in zip(self.sim.wheel_names, sample.wheel_speed,
                                        sample.wheel_torque):
             out[f'wheel_{name}_speed_rad_s'] = f'{speed:.9g}'
@@ -651,7 +662,7 @@ class SimNode(Node):
             values[f'rejected_{reason}'] = self.commands.rejected[reason]
         values.update(self.commands.adjusted)
         values.update({f'received_{k}': self.commands.received[k]
-                       for k in ('torque', 'flow', 'wheels')})
+                       for k in ('torque', 'flow', 'wheels', 'thrusters')})
         values.update(self.input_events)
         values['publish_refused'] = self.publish_refused
         values['callback_errors'] = self.guard.count
