@@ -18,7 +18,6 @@ import sys
 import tempfile
 import time
 
-import numpy as np
 import yaml
 
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
@@ -27,23 +26,15 @@ import rclpy  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
-from refuel_ros.ros.sim_node import SimNode  # noqa: E402
+import bench_node  # noqa: E402  (beside this file)
+from bench_node import percentiles  # noqa: E402
 from refuel_ros.scenario import load_scenario  # noqa: E402
 
 STEPS = 10000
 
 
-class TimedSimNode(SimNode):
-    """SimNode that records the lockstep round trip of each step (bench only)."""
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.published_at = {}
-        self.round_trips = []
-
-    def _advance(self):
-        super()._advance()
-        self.published_at[self.commands.awaiting] = time.monotonic()
+class TimedSimNode(bench_node.TimedSimNode):
+    """bench_node's timed node, timing the wheel and thruster commands' answers too."""
 
     def _answered(self, msg):
         ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
@@ -51,13 +42,13 @@ class TimedSimNode(SimNode):
         if sent is not None:
             self.round_trips.append(time.monotonic() - sent)
 
-    def _on_control_torque(self, msg):
-        self._answered(msg)
-        super()._on_control_torque(msg)
-
     def _on_wheel_cmd(self, msg):
         self._answered(msg)
         super()._on_wheel_cmd(msg)
+
+    def _on_thruster_cmd(self, msg):
+        self._answered(msg)
+        super()._on_thruster_cmd(msg)
 
 
 def variant(name, torque_free=False, thrusters=True):
@@ -96,12 +87,6 @@ def controller(scenario, actuator, feedback):
                              f'actuator:={actuator}', '-p', f'feedback:={feedback}',
                              '-p', 'period_s:=0.01', '--log-level', 'warn'],
                             env=os.environ.copy())
-
-
-def percentiles(values_s):
-    v = np.asarray(values_s) * 1e3
-    return f'p50 {np.percentile(v, 50):.3f} ms, p99 {np.percentile(v, 99):.3f} ms, ' \
-           f'max {v.max():.3f} ms'
 
 
 def main():

@@ -17,11 +17,11 @@ DEFAULT_RATE_HZ = 1.0
 class Progress:
     """A one-line progress bar on stderr, drawn only on a terminal and after 1 s."""
 
-    def __init__(self, label, stream=sys.stderr):
+    def __init__(self, label, stream=None):
         self.label = label
-        self.stream = stream
+        self.stream = stream or sys.stderr  # the one of now, not of import time
         self.start = time.monotonic()
-        self.enabled = stream.isatty()
+        self.enabled = self.stream.isatty()
         self.drawn = False
 
     def __call__(self, done, total):
@@ -39,14 +39,20 @@ class Progress:
             self.stream.write('\n')
 
 
+GAIN_MAX = 1e9  # as pd_controller's parameters: beyond, every torque overflows or saturates
+CONTROLLER_DEFAULTS = {'actuator': 'torque', 'feedback': 'truth', 'kp': PD_DEFAULTS['kp'],
+                       'kd': PD_DEFAULTS['kd'], 'k_null': PD_DEFAULTS['k_null'],
+                       'control_hz': 10.0, 'max_control_torque': 10.0}
+
+
 def loop_settings(args):
     """The controller options of ``refuel simulate`` (stored in the log for ``refuel resim``)."""
     for name in ('kp', 'kd', 'k_null', 'control_hz', 'max_control_torque'):
         value = getattr(args, name)
         positive = value > 0.0 if name == 'control_hz' else value >= 0.0
-        if not (np.isfinite(value) and positive):
-            raise RefuelError(f'--{name.replace("_", "-")} must be a finite number >= 0 '
-                              f'(> 0 for --control-hz), got {value:g}')
+        if not (np.isfinite(value) and positive and value <= GAIN_MAX):
+            raise RefuelError(f'--{name.replace("_", "-")} must be a number in [0, '
+                              f'{GAIN_MAX:g}] (> 0 for --control-hz), got {value:g}')
     return {'controller': args.controller, 'actuator': args.actuator,
             'feedback': args.feedback, 'kp': args.kp, 'kd': args.kd, 'k_null': args.k_null,
             'control_hz': args.control_hz, 'max_control_torque': args.max_control_torque}
@@ -124,12 +130,19 @@ def cmd_simulate(args):
     duration = args.duration if args.duration is not None else default_duration(scenario)
     check_run(duration, args.rate, args.step, args.rtol)
     if args.step:
+        from .actuators.wheels import step_problem
         from .dynamics.stack import slosh_step_problem
-        problem = slosh_step_problem(scenario, args.step)
-        if problem:
-            print(f'refuel: warning: {problem} (--step)', file=sys.stderr)
+        for problem in (slosh_step_problem(scenario, args.step),
+                        step_problem(scenario.wheels, args.step)):
+            if problem:
+                print(f'refuel: warning: {problem} (--step)', file=sys.stderr)
     sim = Simulator(scenario)
     loop = loop_settings(args) if args.controller else {}
+    if not args.controller:
+        given = [f'--{k.replace("_", "-")}' for k, v in CONTROLLER_DEFAULTS.items()
+                 if getattr(args, k) != v]
+        if given:
+            raise RefuelError(f'{", ".join(given)}: controller options, for --controller pd')
     progress = Progress('simulating')
     start = time.monotonic()
     run = simulate(sim, duration, args.rate, args.step, args.rtol, progress, loop)
@@ -353,10 +366,11 @@ def build_parser():
                       help='N m per rad/s (default: %(default)s)')
     loop.add_argument('--k-null', type=float, default=PD_DEFAULTS['k_null'],
                       help='wheel null-space momentum gain, 1/s (default: %(default)s)')
-    loop.add_argument('--control-hz', type=float, default=10.0,
+    loop.add_argument('--control-hz', type=float, default=CONTROLLER_DEFAULTS['control_hz'],
                       help='control cycles per sim second; --rate must divide it '
                       '(default: %(default)s)')
-    loop.add_argument('--max-control-torque', type=float, default=10.0,
+    loop.add_argument('--max-control-torque', type=float,
+                      default=CONTROLLER_DEFAULTS['max_control_torque'],
                       help='torque norm limit, N m, as sim_node\'s parameter '
                       '(default: %(default)s)')
     sim.set_defaults(fn=cmd_simulate)

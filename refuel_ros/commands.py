@@ -30,6 +30,11 @@ from collections import Counter
 from .dynamics.rotation import scaled
 
 CONTROL_FRAMES = ('stack', 'stack_com')
+# kind -> (plural, where a scenario has them, what the efforts are, the non-finite reason)
+JOINTS = {'wheel': ('wheels', 'reaction wheels (actuators.reaction_wheels)', 'efforts',
+                    'non_finite_wheel_torque'),
+          'thruster': ('thrusters', 'thrusters (actuators.thrusters)', 'on-times',
+                       'non_finite_on_time')}
 REJECTIONS = ('wrong_frame', 'non_finite_torque', 'non_finite_flow', 'lockstep_stamp_mismatch',
               'no_wheels', 'unknown_wheel', 'wrong_size', 'non_finite_wheel_torque',
               'no_thrusters', 'unknown_thruster', 'non_finite_on_time', 'negative_on_time')
@@ -96,19 +101,10 @@ class Commands:
         """Apply a wheel command (JointState names and efforts, N·m); returns a note or None."""
         self.received['wheels'] += 1
         known = self.sim.wheel_names
-        if not known:
-            return self._reject('no_wheels', 'wheel command ignored: this scenario has no '
-                                'reaction wheels (actuators.reaction_wheels)')
         names, efforts = list(names), list(efforts)
-        unknown = [n for n in names if n not in known]
-        if unknown:
-            return self._reject('unknown_wheel', f'wheel command names {unknown[:3]} not among '
-                                f'the wheels {list(known)}: ignored')
-        if len(set(names)) != len(names) or len(efforts) != len(names):
-            return self._reject('wrong_size', f'wheel command with {len(names)} names (unique '
-                                f'ones expected) and {len(efforts)} efforts: ignored')
-        if not all(math.isfinite(v) for v in efforts):
-            return self._reject('non_finite_wheel_torque', f'non-finite wheel torques {efforts}')
+        problem = self._joint_problem('wheel', names, efforts, known)
+        if problem:
+            return problem
         if not self._answers(stamp_ns):
             return self._reject('lockstep_stamp_mismatch',
                                 'lockstep: wheel command stamped for another step ignored')
@@ -128,20 +124,10 @@ class Commands:
         """Fire thrusters for the coming step (JointState names and efforts = on-times, s);
         returns a (kind, text) note, or None."""
         self.received['thrusters'] += 1
-        known = self.sim.rcs_names
-        if not known:
-            return self._reject('no_thrusters', 'thruster command ignored: this scenario has '
-                                'no thrusters (actuators.thrusters)')
         names, on_times = list(names), list(on_times)
-        unknown = [n for n in names if n not in known]
-        if unknown:
-            return self._reject('unknown_thruster', f'thruster command names {unknown[:3]} '
-                                f'not among the thrusters {list(known)[:12]}: ignored')
-        if len(set(names)) != len(names) or len(on_times) != len(names):
-            return self._reject('wrong_size', f'thruster command with {len(names)} names '
-                                f'(unique ones expected) and {len(on_times)} on-times: ignored')
-        if not all(math.isfinite(v) for v in on_times):
-            return self._reject('non_finite_on_time', f'non-finite on-times {on_times}')
+        problem = self._joint_problem('thruster', names, on_times, self.sim.rcs_names)
+        if problem:
+            return problem
         if min(on_times, default=0.0) < 0.0:
             return self._reject('negative_on_time', f'negative on-times {on_times}')
         if not self._answers(stamp_ns):
@@ -164,6 +150,24 @@ class Commands:
         self.sim.fire(applied)
         self.controller = 'fresh'
         return notes[0] if notes else None
+
+    def _joint_problem(self, kind, names, values, known):
+        """The rejection note of a JointState command to the scenario's wheels or thrusters
+        (kind 'wheel' or 'thruster'), or None: names known and unique, one finite value each."""
+        plural, where, what, non_finite = JOINTS[kind]
+        if not known:
+            return self._reject(f'no_{plural}', f'{kind} command ignored: this scenario has '
+                                f'no {where}')
+        unknown = [n for n in names if n not in known]
+        if unknown:
+            return self._reject(f'unknown_{kind}', f'{kind} command names {_names(unknown)} '
+                                f'not among the {plural} {_names(known)}: ignored')
+        if not names or len(set(names)) != len(names) or len(values) != len(names):
+            return self._reject('wrong_size', f'{kind} command with {len(names)} names (unique '
+                                f'ones expected) and {len(values)} {what}: ignored')
+        if not all(math.isfinite(v) for v in values):
+            return self._reject(non_finite, f'non-finite {what} {_show(values[:12])}')
+        return None
 
     def _answers(self, stamp_ns):
         """Lockstep: whether a command stamped stamp_ns answers the awaited step (or the one
@@ -229,3 +233,9 @@ class Commands:
 
 def _show(values):
     return '(' + ', '.join(f'{v:.4g}' for v in values) + ')'
+
+
+def _names(names, shown=4, chars=40):
+    """A few joint names for a message, each clipped (anyone on the domain sends them)."""
+    cut = [n if len(n) <= chars else n[:chars] + '…' for n in list(names)[:shown]]
+    return repr(cut)[:-1] + (', …]' if len(names) > shown else ']')

@@ -121,6 +121,12 @@ def run_loop(sim, duration, rate_hz, step, rtol, progress, sensors, gnc=None, co
         raise RefuelError(f'--rate {rate_hz:g} Hz: the output period must be a whole number '
                           f'of control periods (--control-hz {1.0 / period:g})')
     steps = int(math.floor(duration / period + 1e-9))
+    if steps > STEPS_MAX:
+        raise RefuelError(f'--control-hz {1.0 / period:g} for {duration:g} s: at most '
+                          f'{STEPS_MAX:g} control periods')
+    if step and abs(period / step - round(period / step)) > 1e-9 * max(1.0, period / step):
+        raise RefuelError(f'--step {step:g} s must divide the control period {period:g} s '
+                          '(1 / --control-hz)')
     if steps < 1:
         raise RefuelError(f'--duration {duration:g} s is shorter than one control period '
                           f'({period:g} s)')
@@ -162,8 +168,6 @@ def _control(gnc, commands, sample, reading, sensors):
         if reading.attitude is not None:
             gnc.observe_star_tracker(t, reading.attitude, sensors.tracker.covariance)
     command = gnc.command()
-    if command is None:
-        return
     if command.torque is not None:
         commands.torque('stack', command.torque, ns)
     if command.wheels is not None:

@@ -789,6 +789,7 @@ def _window(w):
 
 WHEEL_SPEED_MAX = 1e4  # rad/s (flywheels reach 6e3; momentum wheels 600)
 SEED_MAX = 2 ** 63 - 1
+SENSOR_RATE_MIN = 1e-3  # Hz: a reading every 1000 s at least
 ARCSEC = math.pi / (180.0 * 3600.0)
 
 
@@ -815,10 +816,16 @@ def _actuators(top, bodies, tanks, transfer):
         if friction:
             friction.done()
         w.done()
+        from .actuators.wheels import FRICTION_TIME_MIN, friction_time
+        if friction_time(wheel) < FRICTION_TIME_MIN:
+            w.fail(f'friction stops this rotor within {friction_time(wheel):.3g} s (inertia / '
+                   f'(coulomb / 0.01 rad/s + viscous)), faster than {FRICTION_TIME_MIN:g} s: '
+                   'lower the friction or raise the inertia', 'friction')
         if wheel.name in [o.name for o in wheels]:
             w.fail(f'duplicate wheel name {wheel.name!r}', 'name')
         wheels.append(wheel)
     rcs = _rcs(sec, bodies, tanks, transfer) if 'thrusters' in sec.data else ()
+    sec.used.update(('reaction_wheels', 'thrusters'))  # the allowed keys, for the message
     sec.done()
     return tuple(wheels), rcs
 
@@ -871,7 +878,7 @@ def _sensors(top):
     if imu is not None:
         density = dict(low=0.0, high=1.0)
         imu_spec = Imu(
-            imu.number('rate_hz', low=0.0, low_open=True, high=1e4, unit='Hz'),
+            imu.number('rate_hz', low=SENSOR_RATE_MIN, high=1e4, unit='Hz'),
             imu.number('gyro_noise_density', 0.0, unit='rad/s/√Hz', **density),
             imu.number('gyro_bias_instability', 0.0, unit='rad/s', **density),
             imu.number('gyro_random_walk', 0.0, unit='rad/s²/√Hz', **density),
@@ -883,7 +890,7 @@ def _sensors(top):
     tracker = sec.section('star_tracker', None)
     if tracker is not None:
         spec = StarTracker(
-            tracker.number('rate_hz', low=0.0, low_open=True, high=1e3, unit='Hz'),
+            tracker.number('rate_hz', low=SENSOR_RATE_MIN, high=1e3, unit='Hz'),
             tracker.number('noise_cross_arcsec', 0.0, low=0.0, high=3600.0,
                            unit='arcsec') * ARCSEC,
             tracker.number('noise_roll_arcsec', 0.0, low=0.0, high=3600.0,

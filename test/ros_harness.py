@@ -87,6 +87,11 @@ class Harness:
         """A scripted controller for spin_until: answers each new angular_velocity stamp once,
         on pub, with torque_of(stamp_ns) (stack frame, same stamp); on_answer(n) after the
         n-th answer. Returns the predicate-side callable (it returns None)."""
+        return self.answering_with(pub, lambda ns: vector_stamped('stack', *torque_of(ns), ns),
+                                   on_answer)
+
+    def answering_with(self, pub, message_of, on_answer=None):
+        """As ``answering``, publishing message_of(stamp_ns) (any message type)."""
         answered = set()
 
         def answer():
@@ -94,7 +99,7 @@ class Harness:
                 ns = stamp(msg)
                 if ns not in answered:
                     answered.add(ns)
-                    pub.publish(vector_stamped('stack', *torque_of(ns), ns))
+                    pub.publish(message_of(ns))
                     if on_answer is not None:
                         on_answer(len(answered))
         return answer

@@ -69,7 +69,7 @@ def test_lockstep_loop_over_dds_detumbles_and_equals_the_offline_loop(
                 proc.wait(timeout=30)
     out = ''.join(node.reader.lines) + node.reader.rest()
     assert node.returncode == 0, out
-    assert 'lockstep: no control torque' not in out, out
+    assert 'lockstep: no command' not in out, out
     arrays = load_log(log)
     omega = arrays['/refuel/angular_velocity']
     assert len(omega.t) >= DURATION_S * RATE_HZ + 1

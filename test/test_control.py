@@ -66,7 +66,8 @@ def test_mekf_tracks_attitude_and_bias_within_its_covariance():
     sim = Simulator(sc)
     suite = SensorSuite(sc.sensors)
     imu = sc.sensors.imu
-    mekf = Mekf(imu.gyro_noise_density, imu.gyro_random_walk, bias_sigma=2e-5)
+    mekf = Mekf(imu.gyro_noise_density, imu.gyro_random_walk, bias_sigma=2e-5,
+                rate_hz=imu.rate_hz)
     nees, errors = [], []
     for k in range(6000):
         sample = sim.sample()
@@ -141,4 +142,62 @@ def test_simulate_controller_summary_reports_effort(capsys):
     assert 'control       int |tau_c| dt' in out and 'peak wheel momentum' in out
     assert main(['simulate', GNC, '--duration', '20', '--controller', 'pd', '--kd',
                  'nan']) == 2
-    assert '--kd must be a finite number' in capsys.readouterr().err
+    assert '--kd must be a number in [0, 1e+09]' in capsys.readouterr().err
+
+
+def test_allocation_never_exceeds_max_torque_by_round_off():
+    alloc = WheelAllocator(load_scenario(GNC).wheels, k_null=0.3)
+    rng = np.random.default_rng(1)
+    for _ in range(2000):
+        u = alloc.motor_torques(rng.normal(0.0, 0.5, 3), rng.normal(0.0, 300.0, 4))
+        assert np.all(np.abs(u) <= alloc.max_torque)
+
+
+def test_gnc_without_an_estimate_answers_with_an_idle_command():
+    """No star tracker fix yet (an outage at the start): the cycle still answers, with no
+    torque, so a lockstep node goes on (found by review: the loop over DDS hung at t = 0)."""
+    gnc = Gnc(load_scenario(GNC), actuator='wheels', feedback='sensors')
+    gnc.observe_imu(0.0, (0.01, 0.0, 0.0))
+    command = gnc.command()
+    assert command.wheels == (0.0,) * 4 and command.names == ('rw1', 'rw2', 'rw3', 'rw4')
+    assert Gnc(load_scenario(GNC), actuator='thrusters', period=0.1).command().thrusters == \
+        (0.0,) * 12
+    assert Gnc(load_scenario(GNC)).command().torque == (0.0, 0.0, 0.0)
+
+
+def test_mekf_stays_consistent_when_the_imu_is_read_slower_than_its_rate():
+    """The IMU at 100 Hz read at 10 Hz (an offline loop's default): each reading's noise is
+    held over 0.1 s, and the filter's covariance says so (NEES within [1.5, 4.5]; it was 17
+    before the fix, found by review)."""
+    sc = load_scenario(GNC)
+    sim = Simulator(sc)
+    suite = SensorSuite(sc.sensors)
+    imu = sc.sensors.imu
+    mekf = Mekf(imu.gyro_noise_density, imu.gyro_random_walk, bias_sigma=2e-5,
+                rate_hz=imu.rate_hz)
+    nees = []
+    for k in range(4000):
+        sample = sim.sample()
+        point = suite.imu_position
+        r = suite.read(sim.t, stamp_ns(sim.t), lambda: sim.sensor_truth(point, sample))
+        mekf.propagate(r.t, r.gyro)
+        if r.attitude is not None:
+            mekf.update(r.t, r.attitude, suite.tracker.covariance)
+        if k > 500:
+            e = _error(sim.quaternion, mekf.q)
+            nees.append(float(e @ np.linalg.solve(mekf.P[:3, :3], e)))
+        sim.step(0.1)
+    assert 1.5 < np.mean(nees) < 4.5
+
+
+@pytest.mark.parametrize('args, problem', [
+    (['--controller', 'pd', '--control-hz', '1e9'], 'at most'),
+    (['--controller', 'pd', '--step', '0.03'], 'must divide the control period'),
+    (['--actuator', 'wheels'], '--actuator: controller options, for --controller pd'),
+    (['--controller', 'pd', '--kp', '1e308'], r'--kp must be a number in \[0, 1e\+09\]'),
+])
+def test_simulate_refuses_bad_controller_options(args, problem, capsys):
+    from refuel_ros.cli import main
+    assert main(['simulate', GNC, '--duration', '5'] + args) == 2
+    err = capsys.readouterr().err
+    assert __import__('re').search(problem, err), err

@@ -52,7 +52,8 @@ def test_controller_closes_the_loop_with_sim_node_in_lockstep(ros_context):
 
 def test_controller_ignores_states_it_cannot_use(ros_context):
     """NaN, zero and huge attitudes or rates from anyone on the domain: each one is counted
-    and not acted on, no non-finite torque is ever published, the usable step is answered."""
+    and not acted on, no non-finite torque is ever published; the usable step is answered, and
+    the step whose torque overflows with no torque (a lockstep node goes on)."""
     from geometry_msgs.msg import QuaternionStamped, Vector3Stamped
     from rclpy.node import Node
     controller = PdController(context=ros_context)
@@ -92,14 +93,54 @@ def test_controller_ignores_states_it_cannot_use(ros_context):
         send(5, (0, 0, 0, 1), (math.inf, 0.0, 0.0))
         send(6, (1e308, 1e308, 0, 0), (0.1, -0.2, 0.3))
         send(7, (0, 0, 0, 1), (1e308, -1e308, 0.0))
-        spin_until(lambda: controller.ignored == 6 and controller.answered == 1)
+        spin_until(lambda: controller.ignored == 6 and controller.answered == 2)
         half = math.sqrt(0.5)  # step 6's attitude, normalised without overflow, as (w, x, y, z)
         assert controller.gnc.law.target == pytest.approx((0.0, half, half, 0.0))
-        spin_until(lambda: len(torques) >= 1)  # the one usable step was answered
-        assert len(torques) == 1 and torques[0].header.stamp.nanosec == 6
+        spin_until(lambda: len(torques) >= 2)  # the usable step, and 7's with no torque
+        assert [m.header.stamp.nanosec for m in torques] == [6, 7]
+        assert (torques[1].vector.x, torques[1].vector.y, torques[1].vector.z) == (0, 0, 0)
         assert all(math.isfinite(c) for m in torques for c in (m.vector.x, m.vector.y,
                                                                m.vector.z))
     finally:
         executor.shutdown()
         probe.destroy_node()
+        controller.destroy_node()
+
+
+def test_controller_accepts_a_noise_free_tracker_axis_and_restarts_after_a_reset(ros_context):
+    """A star tracker without roll noise gives a singular, semi-definite covariance: a usable
+    fix. Stamps going back on refuel/angular_velocity (refuel/reset) restart the estimator and
+    the sensor schedule (both found by review)."""
+    from geometry_msgs.msg import Vector3Stamped
+    from sensor_msgs.msg import Imu
+    from refuel_ros.ros.pd_controller import _covariance
+    assert _covariance(np.diag([1e-10, 1e-10, 0.0]))
+    assert not _covariance(np.diag([1e-10, -1e-10, 0.0]))
+    assert not _covariance(np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]))
+    controller = PdController(context=ros_context, parameter_overrides=[
+        Parameter('scenario', value='oe_astro_nextsat_gnc'),
+        Parameter('actuator', value='wheels'), Parameter('feedback', value='sensors')])
+    try:
+        def stamped(msg, ns):
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+            return msg
+        for ns in (0, 10_000_000):
+            controller._on_wheels(stamped(__import__('sensor_msgs.msg', fromlist=['JointState'])
+                                          .JointState(name=['rw1', 'rw2', 'rw3', 'rw4'],
+                                                      velocity=[0.0] * 4), ns))
+            imu = stamped(Imu(), ns)
+            controller._on_imu(imu)
+            if ns == 0:
+                fix = stamped(Imu(), ns)
+                fix.orientation.w = 1.0
+                fix.orientation_covariance = [1e-10, 0.0, 0.0, 0.0, 1e-10, 0.0, 0.0, 0.0, 0.0]
+                controller._on_star_tracker(fix)
+            controller._on_rate(stamped(Vector3Stamped(), ns))
+        assert controller.answered == 2 and controller.ignored == 0
+        assert controller.gnc.estimator.ready
+        before = controller.gnc
+        controller._on_rate(stamped(Vector3Stamped(), 0))  # back to t = 0
+        assert controller.gnc is not before and not controller.gnc.estimator.ready
+        assert controller.last_answered == -1
+    finally:
         controller.destroy_node()

@@ -248,7 +248,7 @@ def test_same_seed_same_readings_other_seed_other_readings():
 @pytest.mark.parametrize('sensors, problem', [
     ({'seed': -1}, r'seed: must be an integer'),
     ({'seed': 1.5}, r'seed: must be an integer'),
-    ({'imu': {'rate_hz': 0.0}}, r'rate_hz: must be in \(0, 10000\]'),
+    ({'imu': {'rate_hz': 0.0}}, r'rate_hz: must be in \[0.001, 10000\]'),
     ({'imu': {'rate_hz': 10.0, 'gyro_noise_density': math.nan}}, 'must be finite'),
     ({'imu': {'rate_hz': 10.0, 'gyro_noise_density': -1.0}}, r'must be in \[0, 1\]'),
     ({'imu': {'rate_hz': 10.0, 'sample': 1}}, 'unknown key'),
@@ -312,3 +312,10 @@ def test_node_publishes_imu_and_star_tracker_at_their_rates_and_resimulates(harn
     assert by_topic['refuel/imu'].compared >= 101 and by_topic['refuel/star_tracker'].compared >= 6
     assert max(d.max_abs for d in deviations) == 0.0
     assert all(d.unmatched == 0 for d in deviations)
+
+
+def test_sensor_rates_below_the_minimum_are_refused():
+    with pytest.raises(ScenarioError, match=r'imu.rate_hz: must be in \[0.001, 10000\]'):
+        still(imu={'rate_hz': 1e-300})
+    with pytest.raises(ScenarioError, match=r'star_tracker.rate_hz: must be in \[0.001'):
+        still(star_tracker={'rate_hz': 1e-300})

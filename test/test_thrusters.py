@@ -229,24 +229,20 @@ def test_node_fires_thrusters_in_lockstep_and_resimulates(harness, tmp_path):
     from sensor_msgs.msg import JointState
 
     from refuel_ros.resim import resimulate
-    from ros_harness import stamp
     path = tmp_path / 'rcs.yaml'
     path.write_text(stack().text)
     log = tmp_path / 'log'
     h = harness(scenario=str(path), real_time_factor=0.0, lockstep=True, rate_hz=20.0,
                 record=str(log))
     pub = h.publisher(JointState, 'refuel/thruster_cmd')
-    answered = set()
+    sent = []
 
-    def answer():
-        for msg in h.received['refuel/angular_velocity']:
-            ns = stamp(msg)
-            if ns not in answered:
-                answered.add(ns)
-                out = JointState(name=['t1', 't2'], effort=[0.03, 0.01 if len(answered) % 2
-                                                            else 0.05])
-                out.header.stamp = msg.header.stamp
-                pub.publish(out)
+    def command(ns):  # t2 alternately below and above its 20 ms minimum on-time
+        sent.append(ns)
+        out = JointState(name=['t1', 't2'], effort=[0.03, 0.01 if len(sent) % 2 else 0.05])
+        out.header.stamp.sec, out.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+        return out
+    answer = h.answering_with(pub, command)
     h.spin_until(lambda: answer() or h.node.steps >= 40)
     h.node.paused = True
     assert h.node.lockstep_timeouts == 0

@@ -274,14 +274,7 @@ def test_node_wheel_commands_in_lockstep_publish_wheel_state_and_resimulate(harn
     log = tmp_path / 'log'
     h = harness(scenario=str(path), real_time_factor=0.0, lockstep=True, record=str(log))
     pub = h.publisher(JointState, 'refuel/wheel_cmd')
-    answered = set()
-
-    def answer():
-        for msg in h.received['refuel/angular_velocity']:
-            ns = stamp(msg)
-            if ns not in answered:
-                answered.add(ns)
-                pub.publish(joint_command(['rw_z'], [u], ns))
+    answer = h.answering_with(pub, lambda ns: joint_command(['rw_z'], [u], ns))
     h.spin_until(lambda: answer() or h.node.steps >= steps)
     h.node.paused = True
     h.spin_until(lambda: len(h.received['refuel/wheels']) >= steps + 1, step=False)
@@ -368,3 +361,46 @@ def test_gyrostat_shortcut_equals_the_coupled_rows(name):
         short = sim._gyrostat_derivative(sim.t, state, sim.flow_rate)
         full = sim._coupled(sim.t, state, sim.flow_rate, 0.0)
         assert np.allclose(short, full, rtol=1e-12, atol=1e-15)
+
+
+def test_friction_too_fast_for_any_step_is_refused_and_a_long_step_warned():
+    from refuel_ros.actuators.wheels import friction_time, step_problem
+    with pytest.raises(ScenarioError, match='friction stops this rotor within'):
+        with_wheels(line_scenario(), [wheel('rw', (1, 0, 0), inertia=1e-6, max_torque=0.2,
+                                            coulomb=1e-3)])
+    sc = with_wheels(line_scenario(), [wheel('rw', (1, 0, 0), inertia=1e-3, viscous=0.1)])
+    assert friction_time(sc.wheels[0]) == pytest.approx(1e-2)
+    assert 'shorter than two steps' in step_problem(sc.wheels, 0.01)
+    assert step_problem(sc.wheels, 0.001) is None
+
+
+def test_empty_and_hostile_wheel_commands():
+    sim = Simulator(with_wheels(line_scenario(), pyramid()))
+    c = Commands(sim, max_torque=10.0, control_timeout=0.5, lockstep=False)
+    assert c.wheel_torques([], [], 0)[0] == 'wrong_size'  # would keep a command alive
+    kind, text = c.wheel_torques(['x' * 1_000_000], [0.1], 0)
+    assert kind == 'unknown_wheel' and len(text) < 400
+
+
+def test_ragged_wheel_commands_load_as_arrays(tmp_path):
+    """A log whose wheel commands name different wheels (as the rules allow) loads: one column
+    per wheel, NaN where a command does not name it."""
+    from refuel_ros.analysis.arrays import load_log
+    from refuel_ros.log import BagWriter, types
+    cls = types.message_classes()
+
+    def msg(names, efforts, ns):
+        stamp = cls['builtin_interfaces/msg/Time'](sec=0, nanosec=ns)
+        return cls['sensor_msgs/msg/JointState'](
+            header=cls['std_msgs/msg/Header'](stamp=stamp, frame_id=''), name=list(names),
+            position=np.zeros(0), velocity=np.zeros(0), effort=np.array(efforts, dtype=float))
+    with BagWriter(tmp_path / 'log') as bag:
+        bag.add_topic('/refuel/wheel_cmd', 'sensor_msgs/msg/JointState')
+        for ns, (names, efforts) in enumerate(((['a', 'b'], [0.1, 0.2]), (['b'], [0.3]),
+                                               (['c', 'a'], [0.4, 0.5]))):
+            bag.write('/refuel/wheel_cmd', ns, types.serialize(
+                msg(names, efforts, ns), 'sensor_msgs/msg/JointState'))
+    arrays = load_log(tmp_path / 'log')['/refuel/wheel_cmd']
+    assert arrays.labels == ('a', 'b', 'c')
+    assert np.array_equal(arrays.fields['effort'], np.array(
+        [[0.1, 0.2, np.nan], [np.nan, 0.3, np.nan], [0.5, np.nan, 0.4]]), equal_nan=True)

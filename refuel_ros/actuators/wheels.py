@@ -32,6 +32,27 @@ TAPER = 0.01  # of max_speed: the band below it over which the accelerating torq
 FRICTION_SPEED = 0.01  # rad/s: Coulomb friction reaches tanh(1) = 76 % of its value here
 
 
+FRICTION_TIME_MIN = 1e-3  # s: a rotor that friction stops faster is refused (no step resolves it)
+
+
+def friction_time(wheel):
+    """The shortest time constant (s) of a rotor's friction, J / (coulomb / FRICTION_SPEED +
+    viscous): the fastest it damps its own speed (inf without friction)."""
+    rate = wheel.coulomb / FRICTION_SPEED + wheel.viscous
+    return wheel.inertia / rate if rate > 0.0 else float('inf')
+
+
+def step_problem(wheels, dt):
+    """A warning when a fixed step dt (s) is too long for a rotor's friction (RK4 is unstable
+    beyond 2.8 time constants; 2 are asked for), or None."""
+    short = [(w.name, friction_time(w)) for w in wheels if friction_time(w) < 2.0 * dt]
+    if not short:
+        return None
+    name, tau = min(short, key=lambda item: item[1])
+    return (f'wheel {name!r}: its friction time constant {tau:.3g} s is shorter than two steps '
+            f'of {dt:g} s; the fixed step cannot follow it (shorten the step)')
+
+
 def friction_torque(speed, coulomb, viscous):
     """Bearing friction (N·m) opposing a rotor's speed relative to the body (rad/s)."""
     return coulomb * math.tanh(speed / FRICTION_SPEED) + viscous * speed

@@ -13,7 +13,9 @@ WrenchStamped      force (N, 3), torque (N, 3)
 Float64MultiArray  data (N, k); ``labels`` from the first dimension's comma-separated label
 Float64            data (N,)
 Odometry           position (N, 3), orientation (N, 4) (w, x, y, z), linear (N, 3), angular (N, 3)
-JointState         position, velocity, effort (N, k); ``labels`` the joint names of the first one
+JointState         position, velocity, effort (N, k); ``labels`` every joint name, in the order
+                   they first appear (a command may name some joints only: NaN where a
+                   message does not give a joint's value)
 Imu                orientation (N, 4) (w, x, y, z), angular_velocity (N, 3),
                    linear_acceleration (N, 3)
 """
@@ -58,7 +60,8 @@ _EXTRACT = {
         'position': _xyz(m.pose.pose.position), 'orientation': _wxyz(m.pose.pose.orientation),
         'linear': _xyz(m.twist.twist.linear), 'angular': _xyz(m.twist.twist.angular)},
     'sensor_msgs/msg/JointState': lambda m: {
-        'position': tuple(m.position), 'velocity': tuple(m.velocity), 'effort': tuple(m.effort)},
+        'name': tuple(m.name), 'position': tuple(m.position), 'velocity': tuple(m.velocity),
+        'effort': tuple(m.effort)},
     'sensor_msgs/msg/Imu': lambda m: {
         'orientation': _wxyz(m.orientation), 'angular_velocity': _xyz(m.angular_velocity),
         'linear_acceleration': _xyz(m.linear_acceleration)},
@@ -87,8 +90,6 @@ def load_log(path, topics=None):
         if topic not in labels and bag.topics[topic] == 'std_msgs/msg/Float64MultiArray':
             dims = msg.layout.dim
             labels[topic] = tuple(dims[0].label.split(',')) if dims else ()
-        elif topic not in labels and bag.topics[topic] == 'sensor_msgs/msg/JointState':
-            labels[topic] = tuple(msg.name)
     to_sim = _publish_to_stamp(np.array(stamped_pub), np.array(stamped_sim))
     out = {}
     for topic, (times, values, published) in rows.items():
@@ -97,12 +98,29 @@ def load_log(path, topics=None):
         t = np.array(times, dtype=float) if times[0] is not None else to_sim(
             np.array(published))
         order = np.argsort(t, kind='stable')  # reception order may differ (a late history)
-        keys = values[0].keys()
+        if bag.topics[topic] == 'sensor_msgs/msg/JointState':
+            labels[topic], fields = _joint_fields(values)
+        else:
+            fields = {k: np.array([v[k] for v in values], dtype=float) for k in values[0]}
         out[topic] = TopicArrays(topic, bag.topics[topic], t[order],
-                                 {k: np.array([v[k] for v in values], dtype=float)[order]
-                                  for k in keys},
+                                 {k: v[order] for k, v in fields.items()},
                                  labels.get(topic, ()), frames.get(topic, ''))
     return out
+
+
+def _joint_fields(values):
+    """(names, {field: (N, k)}) of JointState rows that may name different joints: a column
+    per joint name in order of appearance, NaN where a message has no value for it."""
+    names = list(dict.fromkeys(n for v in values for n in v['name']))
+    column = {n: i for i, n in enumerate(names)}
+    fields = {}
+    for key in ('position', 'velocity', 'effort'):
+        out = np.full((len(values), len(names)), np.nan)
+        for row, v in enumerate(values):
+            for n, x in zip(v['name'], v[key]):
+                out[row, column[n]] = x
+        fields[key] = out
+    return tuple(names), fields
 
 
 def _publish_to_stamp(published, stamp):

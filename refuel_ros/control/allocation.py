@@ -40,12 +40,13 @@ class WheelAllocator:
         u = -self.pinv @ np.asarray(torque, dtype=float)
         over = np.max(np.abs(u) / self.max_torque)
         if over >= 1.0:  # no room left: the torque, scaled down, and no management
-            return u / over
+            return np.clip(u / over, -self.max_torque, self.max_torque)  # round-off
         extra = -self.k_null * self.null @ (self.inertia * np.asarray(speeds) - self.h_target)
         # as much of the management as fits within every wheel's limit
         room = [(m - math.copysign(1.0, e) * t) / abs(e)
                 for t, e, m in zip(u, extra, self.max_torque) if e != 0.0]
-        return u + min([1.0] + room) * extra
+        u = u + min([1.0] + room) * extra
+        return np.clip(u, -self.max_torque, self.max_torque)  # round-off, not a saturation
 
     def body_torque(self, motor_torques):
         """τ = −A u (N·m, stack axes) of motor torques u."""

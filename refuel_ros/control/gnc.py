@@ -81,9 +81,10 @@ class Gnc:
                                   'sensors.imu and sensors.star_tracker')
             bias = max(1e-5, max(abs(b) for b in sensors.imu.initial_bias))
             self.estimator = Mekf(sensors.imu.gyro_noise_density, sensors.imu.gyro_random_walk,
-                                  bias_sigma=bias)
+                                  bias_sigma=bias, rate_hz=sensors.imu.rate_hz)
         self.q = self.omega = None
         self.speeds = None
+        self.unusable = False  # the last cycle's state gave no usable torque
 
     def observe_truth(self, q, omega):
         """Attitude q_{eci<-stack} (w, x, y, z) and rate (rad/s, stack axes) as published."""
@@ -108,18 +109,30 @@ class Gnc:
             return self.estimator.ready and self.estimator.omega is not None
         return self.q is not None
 
+    def idle(self):
+        """The command of a cycle with nothing to act on (no estimate yet, an unusable
+        state): no torque, no wheel torque, no firing. Sent all the same, so that a lockstep
+        node goes on and the loop over topics and in process stay one."""
+        if self.thruster_allocator is not None:
+            names = self.thruster_allocator.names
+            return Command(thrusters=(0.0,) * len(names), names=names)
+        if self.allocator is not None:
+            return Command(wheels=(0.0,) * len(self.allocator.names), names=self.allocator.names)
+        return Command(torque=(0.0, 0.0, 0.0))
+
     def command(self):
-        """The Command for the latest measurements, or None while there is no estimate (or
-        the measurements are not usable)."""
+        """The Command for the latest measurements; ``idle()`` while there is no estimate or
+        the measurements are not usable."""
         if not self.ready:
-            return None
+            return self.idle()
         if self.feedback == 'sensors':
             q, omega = tuple(self.estimator.q.tolist()), tuple(self.estimator.omega.tolist())
         else:
             q, omega = self.q, self.omega
         torque = self.law.torque(q, omega)
+        self.unusable = torque is None
         if torque is None:
-            return None
+            return self.idle()
         if self.thruster_allocator is not None:
             times = self.thruster_allocator.on_times(torque, self.period)
             return Command(thrusters=tuple(float(t) for t in times),

@@ -11,6 +11,9 @@ and the rate random walk σ_u (Farrenkopf):
 
     Q = [[(σ_v² Δt + σ_u² Δt³ / 3) I, −σ_u² Δt² / 2 I], [−σ_u² Δt² / 2 I, σ_u² Δt I]]
 
+with σ_v² Δt made σ_v² rate_hz Δt² when the readings are decimated (Δt > 1/rate_hz): one
+reading's white noise, held over Δt.
+
 Update with a star tracker q̃ of covariance R (rad², stack axes): the residual
 δθ̃ = 2 vec(q̂* ⊗ q̃) sign(w), H = [I 0], K = P Hᵀ (H P Hᵀ + R)⁻¹, Joseph form for P, then
 the error is moved into q̂ and b̂ and reset to zero.
@@ -39,7 +42,8 @@ def _rotation_vector_quat(theta):
 class Mekf:
     """Attitude and gyro-bias estimator; None until the first star tracker reading."""
 
-    def __init__(self, gyro_noise_density, gyro_random_walk, bias_sigma=1e-4):
+    def __init__(self, gyro_noise_density, gyro_random_walk, bias_sigma=1e-4, rate_hz=None):
+        self.rate_hz = rate_hz  # the IMU's own rate: a reading's noise is N² rate_hz
         self.sigma_v = float(gyro_noise_density)
         self.sigma_u = float(gyro_random_walk)
         self.bias_sigma = float(bias_sigma)
@@ -72,7 +76,10 @@ class Mekf:
         phi[:3, 3:] = -np.eye(3) * dt
         sv, su = self.sigma_v ** 2, self.sigma_u ** 2
         q = np.zeros((6, 6))
-        q[:3, :3] = (sv * dt + su * dt ** 3 / 3.0) * np.eye(3)
+        # the rate of one reading is held over dt: when readings come slower than the IMU's
+        # own rate (decimated), its noise N² rate_hz integrates over dt² rather than dt
+        held = max(1.0, dt * self.rate_hz) if self.rate_hz else 1.0
+        q[:3, :3] = (sv * dt * held + su * dt ** 3 / 3.0) * np.eye(3)
         q[:3, 3:] = q[3:, :3] = -su * dt ** 2 / 2.0 * np.eye(3)
         q[3:, 3:] = su * dt * np.eye(3)
         self.P = phi @ self.P @ phi.T + q

@@ -203,7 +203,8 @@ class Simulator:
     @property
     def slosh_state(self):
         """Slosh displacements (m) then rates (m/s), in the order of ``slosh_labels``."""
-        return np.array(self._state[self._eff:self._wheel_at])
+        return np.array(self._state[self._eff:self._eff + self.slosh.state_size]
+                        if self.slosh else ())
 
     @property
     def wheel_speeds(self):

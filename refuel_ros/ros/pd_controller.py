@@ -100,8 +100,10 @@ class PdController(Node):
         p = {name: self.get_parameter(name).value for name in PARAMETERS}
         target = None if p['hold_initial'] else _unit_wxyz(p['target_xyzw'])
         scenario = load_scenario(p['scenario'])
-        self.gnc = Gnc(scenario, p['actuator'], p['feedback'], p['kp'], p['kd'], p['k_null'],
-                       target, period=p['period_s'])
+        self._make_gnc = lambda: Gnc(scenario, p['actuator'], p['feedback'], p['kp'], p['kd'],
+                                     p['k_null'], target, period=p['period_s'])
+        self.gnc = self._make_gnc()
+        self.last_answered = -1  # stamp (ns) of the step answered last
         self.schedule = Schedule(scenario.sensors)
         self.tracker_spec = scenario.sensors.star_tracker
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -147,6 +149,8 @@ class PdController(Node):
         self._store(msg, 'attitude', attitude)  # as received: the law normalises it
 
     def _on_rate(self, msg):
+        if _stamp(msg) < self.last_answered:  # the state's own topic, in order: a reset
+            self._restart()
         omega = (msg.vector.x, msg.vector.y, msg.vector.z)
         if self.gnc.feedback == 'truth' and not all(math.isfinite(c) for c in omega):
             return self._ignore('angular velocity', omega)
@@ -171,9 +175,20 @@ class PdController(Node):
         q = msg.orientation
         attitude = (q.w, q.x, q.y, q.z)
         covariance = np.array(msg.orientation_covariance, dtype=float).reshape(3, 3)
-        if not _usable_quaternion(attitude) or not _positive_definite(covariance):
+        if not _usable_quaternion(attitude) or not _covariance(covariance):
             return self._ignore('star tracker fix', attitude)
         self._store(msg, 'star_tracker', (attitude, covariance))
+
+    def _restart(self):
+        """sim_node went back in time (refuel/reset): start the loop again, as a new run."""
+        kp, kd = self.gnc.law.kp, self.gnc.law.kd
+        self.gnc = self._make_gnc()
+        self.gnc.law.kp, self.gnc.law.kd = kp, kd  # as set live
+        self.schedule.reset()
+        self.pending.clear()
+        self.last_answered = -1
+        self.get_logger().info('the stamps went back (refuel/reset?): estimator and schedule '
+                               'restarted')
 
     def _ignore(self, what, values):
         self.ignored += 1
@@ -224,6 +239,7 @@ class PdController(Node):
     def _cycle(self, stamp, got):
         gnc = self.gnc
         self.schedule.take(stamp)
+        self.last_answered = stamp
         t = stamp * 1e-9
         if 'attitude' in got:
             gnc.observe_truth(got['attitude'], got['rate'])
@@ -238,11 +254,9 @@ class PdController(Node):
             except np.linalg.LinAlgError:
                 self._ignore('star tracker fix (singular update)', q)
         first = gnc.law.target is None
-        command = gnc.command()
-        if command is None:
-            if gnc.ready:
-                self._ignore('state (its torque overflows)', got.get('rate'))
-            return
+        command = gnc.command()  # idle (no torque) without an estimate: the step is answered
+        if gnc.unusable:
+            self._ignore('state (its torque overflows)', got.get('rate'))
         if first and not self.announced:
             self.announced = True
             self._say_target('holding the first attitude received', gnc.law.target)
@@ -272,14 +286,14 @@ def _usable_quaternion(q):
     return all(math.isfinite(c) for c in q) and normalized(q) is not None
 
 
-def _positive_definite(matrix):
+def _covariance(matrix):
+    """Finite, symmetric and positive semi-definite (a noise-free axis has variance 0)."""
     if not np.all(np.isfinite(matrix)):
         return False
-    try:
-        np.linalg.cholesky(0.5 * (matrix + matrix.T))
-    except np.linalg.LinAlgError:
+    if np.abs(matrix - matrix.T).max() > 1e-15 + 1e-9 * np.abs(matrix).max():
         return False
-    return True
+    values = np.linalg.eigvalsh(0.5 * (matrix + matrix.T))
+    return bool(values[0] >= -1e-9 * max(values[-1], 0.0))
 
 
 def _unit_wxyz(xyzw):

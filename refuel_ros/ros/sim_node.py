@@ -35,6 +35,7 @@ from std_srvs.srv import SetBool, Trigger
 from ..commands import Commands, REJECTIONS
 from ..control.effort import Effort
 from ..dynamics import Simulator
+from ..actuators.wheels import step_problem as wheel_step_problem
 from ..dynamics.stack import slosh_step_problem
 from ..errors import LogWriteError, RefuelError, fold
 from ..messages import (
@@ -79,13 +80,15 @@ PARAMETERS = {
     'real_time_factor': (1.0, _float_range(0.0, 1000.0, 'sim seconds per wall second; '
                                            '0 runs as fast as possible')),
     'lockstep': (False, ParameterDescriptor(
-        description='wait for a control_torque stamped with each step before the next',
+        description='wait for a command (control_torque, wheel_cmd or thruster_cmd) stamped '
+        'with each step before the next',
         read_only=True)),
     'lockstep_timeout_s': (1.0, _float_range(0.001, 60.0, 'wall seconds to wait for the '
                                              'controller in lockstep before holding')),
     'publish_clock': (True, ParameterDescriptor(description='publish /clock every step')),
     'control_timeout_s': (1.0, _float_range(0.0, 3600.0, 'sim seconds after which a control '
-                                            'torque is dropped to zero (0: never)')),
+                                            'torque or wheel command is dropped to zero '
+                                            '(0: never)')),
     'max_control_torque': (10.0, _float_range(0.0, 1.0e6, 'control torque norm limit, N·m')),
     'start_paused': (False, ParameterDescriptor(
         description='hold at step 0 until refuel/pause is called with data: false (to set up '
@@ -121,7 +124,7 @@ TOPICS = (  # (name, type, out/in, content) for --help; relative names move with
      'about the COM, stack axes (mass_flow, control, environment, total)'),
     ('refuel/odometry', 'nav_msgs/Odometry', 'out', 'COM position in eci, attitude, twist'),
     ('refuel/angular_momentum', 'geometry_msgs/Vector3Stamped', 'out',
-     'the whole system\'s H about its COM, N m s, eci (rigid + line + slosh)'),
+     'the whole system\'s H about its COM, N m s, eci (rigid + line, slosh, wheels, feed lines)'),
     ('refuel/energy', 'std_msgs/Float64MultiArray', 'out',
      'kinetic, rotational, slosh potential energy (J)'),
     ('refuel/slosh', 'std_msgs/Float64MultiArray', 'out',
@@ -173,9 +176,10 @@ class SimNode(Node):
         self.name_check = NameCheck(self, p['name_check_s'])
         self.sim = Simulator(self.scenario)
         self.dt = 1.0 / p['rate_hz']
-        problem = slosh_step_problem(self.scenario, self.dt)
-        if problem:
-            self.get_logger().warning(f'{problem} (raise rate_hz)')
+        for problem in (slosh_step_problem(self.scenario, self.dt),
+                        wheel_step_problem(self.scenario.wheels, self.dt)):
+            if problem:
+                self.get_logger().warning(f'{problem} (raise rate_hz)')
         self.sensors = SensorSuite(self.scenario.sensors)
         self.effort = Effort()  # what the control cost, whoever commands (control/effort.py)
         self._sensor_out = []  # this step's sensor messages (republished with its state)
@@ -492,7 +496,7 @@ class SimNode(Node):
         self.lockstep_timeouts += 1
         if self.commands.controller != 'stale':  # one line per outage, not per step
             self.get_logger().warning(
-                f'lockstep: no control torque for t = {self.sim.t:.6f} s within '
+                f'lockstep: no command for t = {self.sim.t:.6f} s within '
                 f'{self.lockstep_timeout:g} s; holding the last command and going on '
                 '(controller: stale until it answers again; counted on /diagnostics)')
         self.commands.timed_out()
