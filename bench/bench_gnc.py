@@ -23,8 +23,6 @@ import yaml
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 import rclpy  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
 
 import bench_node  # noqa: E402  (beside this file)
 from bench_node import percentiles  # noqa: E402
@@ -68,16 +66,7 @@ def variant(name, torque_free=False, thrusters=True):
 def run_node(steps, **params):
     params.setdefault('status_period_s', 0.0)
     params.setdefault('name_check_s', 0.0)
-    node = TimedSimNode(parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    start_steps = node.steps
-    start = time.monotonic()
-    while node.steps - start_steps < steps:
-        node.spin_once(executor)
-    wall = time.monotonic() - start
-    executor.shutdown()
-    node.destroy_node()
+    node, wall = bench_node.run_node(steps, node_class=TimedSimNode, **params)
     return node, steps / wall
 
 

@@ -108,8 +108,9 @@ def rss_mb():
     return float('nan')
 
 
-def run_node(steps, **params):
-    node = TimedSimNode(parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
+def run_node(steps, node_class=None, **params):
+    node = (node_class or TimedSimNode)(
+        parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     start_steps = node.steps

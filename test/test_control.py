@@ -58,10 +58,9 @@ def _error(q_true, q_est):
     return 2.0 * dq[1:] * np.sign(dq[0])
 
 
-def test_mekf_tracks_attitude_and_bias_within_its_covariance():
-    """Open loop on the GNC scenario (tumbling at 0.011 rad/s): after 60 s the estimate is
-    better than one star tracker fix, the bias is found to 20 % of its size, and the
-    normalised estimation error squared of the attitude averages 3 (±50 %) over the run."""
+def _open_loop_mekf(steps, dt, settle):
+    """The MEKF on the GNC scenario's sensors, open loop, stepping dt: (filter, NEES and
+    attitude errors after `settle` steps, the sensor suite)."""
     sc = load_scenario(GNC)
     sim = Simulator(sc)
     suite = SensorSuite(sc.sensors)
@@ -69,19 +68,27 @@ def test_mekf_tracks_attitude_and_bias_within_its_covariance():
     mekf = Mekf(imu.gyro_noise_density, imu.gyro_random_walk, bias_sigma=2e-5,
                 rate_hz=imu.rate_hz)
     nees, errors = [], []
-    for k in range(6000):
+    for k in range(steps):
         sample = sim.sample()
         point = suite.imu_position
         r = suite.read(sim.t, stamp_ns(sim.t), lambda: sim.sensor_truth(point, sample))
         mekf.propagate(r.t, r.gyro)
         if r.attitude is not None:
             mekf.update(r.t, r.attitude, suite.tracker.covariance)
-        if k > 1000:
+        if k > settle:
             e = _error(sim.quaternion, mekf.q)
             errors.append(e)
             nees.append(float(e @ np.linalg.solve(mekf.P[:3, :3], e)))
-        sim.step(0.01)
-    bias_true = np.array(imu.initial_bias)
+        sim.step(dt)
+    return mekf, nees, errors, suite
+
+
+def test_mekf_tracks_attitude_and_bias_within_its_covariance():
+    """Open loop on the GNC scenario (tumbling at 0.011 rad/s): after 60 s the estimate is
+    better than one star tracker fix, the bias is found to 20 % of its size, and the
+    normalised estimation error squared of the attitude averages 3 (±50 %) over the run."""
+    mekf, nees, errors, suite = _open_loop_mekf(6000, 0.01, 1000)
+    bias_true = np.array(load_scenario(GNC).sensors.imu.initial_bias)
     assert np.linalg.norm(mekf.bias - bias_true) < 0.2 * np.linalg.norm(bias_true)
     rms = np.sqrt(np.mean(np.array(errors) ** 2, axis=0))
     tracker = np.sqrt(np.diag(suite.tracker.covariance))
@@ -169,24 +176,7 @@ def test_mekf_stays_consistent_when_the_imu_is_read_slower_than_its_rate():
     """The IMU at 100 Hz read at 10 Hz (an offline loop's default): each reading's noise is
     held over 0.1 s, and the filter's covariance says so (NEES within [1.5, 4.5]; it was 17
     before the fix, found by review)."""
-    sc = load_scenario(GNC)
-    sim = Simulator(sc)
-    suite = SensorSuite(sc.sensors)
-    imu = sc.sensors.imu
-    mekf = Mekf(imu.gyro_noise_density, imu.gyro_random_walk, bias_sigma=2e-5,
-                rate_hz=imu.rate_hz)
-    nees = []
-    for k in range(4000):
-        sample = sim.sample()
-        point = suite.imu_position
-        r = suite.read(sim.t, stamp_ns(sim.t), lambda: sim.sensor_truth(point, sample))
-        mekf.propagate(r.t, r.gyro)
-        if r.attitude is not None:
-            mekf.update(r.t, r.attitude, suite.tracker.covariance)
-        if k > 500:
-            e = _error(sim.quaternion, mekf.q)
-            nees.append(float(e @ np.linalg.solve(mekf.P[:3, :3], e)))
-        sim.step(0.1)
+    _, nees, _, _ = _open_loop_mekf(4000, 0.1, 500)
     assert 1.5 < np.mean(nees) < 4.5
 
 

@@ -68,21 +68,23 @@ class Mekf:
         self.last_t = t
         if dt <= 0.0:
             return
-        w = self.omega
-        self.q = quat_multiply(self.q, _rotation_vector_quat(w * dt))
-        self.q /= np.linalg.norm(self.q)
-        phi = np.eye(6)
-        phi[:3, :3] = _rotation_matrix(-w * dt)
-        phi[:3, 3:] = -np.eye(3) * dt
+        self.q = _turned(self.q, self.omega * dt)
+        # Φ P Φᵀ by blocks, Φ = [[R, −Δt I], [0, I]], P = [[A, B], [Bᵀ, C]]: the same product
+        # as with the 6×6 matrices, at a fraction of their numpy overhead (this runs per step)
+        r = _rotation_matrix(-self.omega * dt)
+        a, b, c = self.P[:3, :3], self.P[:3, 3:], self.P[3:, 3:]
+        top = r @ b - dt * c
+        rab = r @ a - dt * b.T
         sv, su = self.sigma_v ** 2, self.sigma_u ** 2
-        q = np.zeros((6, 6))
         # the rate of one reading is held over dt: when readings come slower than the IMU's
         # own rate (decimated), its noise N² rate_hz integrates over dt² rather than dt
         held = max(1.0, dt * self.rate_hz) if self.rate_hz else 1.0
-        q[:3, :3] = (sv * dt * held + su * dt ** 3 / 3.0) * np.eye(3)
-        q[:3, 3:] = q[3:, :3] = -su * dt ** 2 / 2.0 * np.eye(3)
-        q[3:, 3:] = su * dt * np.eye(3)
-        self.P = phi @ self.P @ phi.T + q
+        out = np.empty((6, 6))
+        out[:3, :3] = rab @ r.T - dt * top + _DIAG * (sv * dt * held + su * dt ** 3 / 3.0)
+        out[:3, 3:] = top - _DIAG * (su * dt ** 2 / 2.0)
+        out[3:, :3] = out[:3, 3:].T
+        out[3:, 3:] = c + _DIAG * (su * dt)
+        self.P = out
 
     def update(self, t, measured, covariance):
         """Fuse a star tracker q̃ (w, x, y, z) of covariance R (3, 3) rad², stack axes."""
@@ -114,6 +116,27 @@ class Mekf:
     def attitude_sigma(self):
         """1σ of the attitude error per axis (rad), or None before the first fix."""
         return None if self.P is None else np.sqrt(np.diag(self.P)[:3])
+
+
+_DIAG = np.eye(3)
+
+
+def _turned(q, theta):
+    """q ⊗ exp(θ/2), normalised (floats: four of these numbers cost less than numpy's calls)."""
+    x, y, z = (float(c) for c in theta)
+    angle = math.sqrt(x * x + y * y + z * z)
+    if angle < 1e-12:
+        dw, k = 1.0, 0.5
+    else:
+        dw, k = math.cos(0.5 * angle), math.sin(0.5 * angle) / angle
+    dx, dy, dz = k * x, k * y, k * z
+    w0, x0, y0, z0 = (float(c) for c in q)
+    w = w0 * dw - x0 * dx - y0 * dy - z0 * dz
+    xx = w0 * dx + x0 * dw + y0 * dz - z0 * dy
+    yy = w0 * dy - x0 * dz + y0 * dw + z0 * dx
+    zz = w0 * dz + x0 * dy - y0 * dx + z0 * dw
+    n = math.sqrt(w * w + xx * xx + yy * yy + zz * zz)
+    return np.array([w / n, xx / n, yy / n, zz / n])
 
 
 def _rotation_matrix(theta):
