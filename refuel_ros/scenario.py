@@ -752,8 +752,11 @@ def _environment(top, orbit):
 
 def _thrusters(top, bodies, environment):
     if 'thrusters' not in top.data:
-        if environment.plume:
-            top.fail('plume: true needs a thrusters list', 'environment')
+        actuators = top.data.get('actuators')
+        rcs = isinstance(actuators, dict) and 'thrusters' in actuators
+        if environment.plume and not rcs:
+            top.fail('plume: true needs a thrusters list (scheduled, or actuators.thrusters)',
+                     'environment')
         return ()
     names = [b.name for b in bodies]
     out = []

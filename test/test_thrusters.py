@@ -262,3 +262,28 @@ def test_node_fires_thrusters_in_lockstep_and_resimulates(harness, tmp_path):
     assert all(d.unmatched == 0 for d in deviations)
     topics = {d.topic for d in deviations}
     assert {'refuel/torque/thrusters', 'refuel/torque/jet_damping'} <= topics
+
+
+def test_plumes_of_firing_rcs_thrusters_impinge_on_the_other_body():
+    """With plume: true, a firing RCS thruster's plume pushes on the other body's facets (the
+    impingement model of the scheduled thrusters), and only while it fires."""
+    from helpers import mission
+    from refuel_ros.environment.plume import impingement_force_torque
+    from refuel_ros.environment.facets import body_facets
+    data = yaml.safe_load(mission('oe_astro_nextsat').text)
+    data['environment']['plume'] = True
+    data['tanks'].append({'name': 'rcs', 'body': 'astro', 'model': 'point',
+                          'position': [-0.9, 0.0, 0.0], 'capacity': 10.0, 'fuel': 5.0})
+    data['actuators'] = {'thrusters': [  # on ASTRO's +x face, exhausting onto NextSat
+        {'name': 'aft', 'body': 'astro', 'position': [0.0, 0.7, 0.0],
+         'direction': [1.0, 0.0, 0.0], 'thrust': 2.0, 'isp': 220.0, 'tank': 'rcs'}]}
+    sim = Simulator(parse_scenario(yaml.safe_dump(data), '<plume test>'))
+    still = sim.sample()
+    assert still.torques['plume'] == (0.0, 0.0, 0.0)
+    sim.fire((1.0,))
+    s = sim.sample()
+    hand_f, hand_tau = impingement_force_torque(sim.scenario.rcs, body_facets(
+        sim.scenario.bodies), s.com)
+    assert np.linalg.norm(hand_f) > 0.0
+    assert np.allclose(s.forces['plume'], hand_f, rtol=0, atol=1e-15)
+    assert np.allclose(s.torques['plume'], hand_tau, rtol=0, atol=1e-15)
