@@ -151,7 +151,3 @@ class Thrusters:
 
     def jumped(self, y, jumps):
         return y
-
-    def burned(self, y):
-        """Propellant burned (kg) per scenario tank index, for the fuel outputs."""
-        return dict(zip(self.tanks, y))

@@ -327,14 +327,19 @@ class Simulator:
     def _kick(self, dh):
         """Apply a step dh (N·m·s, stack axes) of the effectors' momentum over an instant:
         Δω = −(I_C − Σ G B⁻¹ R)⁻¹ dh, and the effectors' own jumps (effectors.Coupling)."""
-        if not any(dh):
-            return
+        if any(dh):
+            def solve(inst, terms):
+                return self._coupling.kick(inst, terms, dh)
+            self._impulse(self.flow_rate, solve)
+
+    def _impulse(self, mdot, solve):
+        """Apply the jumps solve(inst, terms) -> (Δω, [Δ effector rates]) of an impulse, with
+        the effectors' terms at flow mdot; the attitude and the positions do not move."""
         s = self._state
         y = s[self._eff:]
-        inst = self._instant(s, self.flow_rate, 0.0)
+        inst = self._instant(s, mdot, 0.0)
         self._coupling.adjust(inst, y)
-        terms = self._coupling.terms(inst, y)
-        d_omega, jumps = self._coupling.kick(inst, terms, dh)
+        d_omega, jumps = solve(inst, self._coupling.terms(inst, y))
         self._state = s[:4] + add(s[4:7], d_omega) + s[7:self._eff] \
             + self._coupling.jumped(y, jumps)
 
@@ -400,15 +405,8 @@ class Simulator:
     def _jump(self, change):
         """Apply a step of change kg/s in ṁ as the impulse that keeps R(I_C ω + Σh) continuous
         (effectors.Coupling.impulse); the attitude and the slosh positions do not move."""
-        if change == 0.0 or self._fast:
-            return
-        s = self._state
-        inst = self._instant(s, 0.0, 0.0)
-        self._coupling.adjust(inst, s[self._eff:])
-        terms = self._coupling.terms(inst, s[self._eff:])
-        d_omega, d_rates = self._coupling.impulse(inst, terms, change)
-        self._state = s[:4] + tuple(a + b for a, b in zip(s[4:7], d_omega)) \
-            + s[7:self._eff] + self._coupling.jumped(s[self._eff:], d_rates)
+        if change != 0.0 and not self._fast:
+            self._impulse(0.0, lambda inst, terms: self._coupling.impulse(inst, terms, change))
 
     # ----------------------------------------------------------------------------- dynamics
 

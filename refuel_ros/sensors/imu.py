@@ -30,7 +30,6 @@ class Imu:
     def __init__(self, spec, rng):
         self.spec = spec
         self.rng = rng
-        self.period = 1.0 / spec.rate_hz
         self.gyro_sigma = spec.gyro_noise_density * math.sqrt(spec.rate_hz)
         self.accel_sigma = spec.accel_noise_density * math.sqrt(spec.rate_hz)
         self.reset()

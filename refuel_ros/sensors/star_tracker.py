@@ -39,15 +39,11 @@ class StarTracker:
     def __init__(self, spec, rng):
         self.spec = spec
         self.rng = rng
-        self.period = 1.0 / spec.rate_hz
         self.axes = boresight_axes(spec.boresight)
         sigma = np.array([spec.noise_cross, spec.noise_cross, spec.noise_roll])
         self.sigma = sigma
         # covariance of δθ in stack axes: Aᵀ diag(σ²) A (rad²)
         self.covariance = self.axes.T @ np.diag(sigma ** 2) @ self.axes
-
-    def reset(self):
-        pass
 
     def blinded(self, r_nb, sun_eci):
         """Whether the Sun (unit vector from the stack, eci, or None) is inside the cone."""
