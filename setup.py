@@ -32,7 +32,7 @@ setup(
     # from the distribution; elsewhere requirements-ros.txt pins the PyPI wheels.
     install_requires=['setuptools', 'numpy>=1.24', 'scipy>=1.10', 'PyYAML>=6',
                       'mcap>=1.1', 'zstandard', 'rosbags>=0.10'],
-    extras_require={'plot': ['matplotlib>=3.6']},
+    extras_require={'plot': ['matplotlib>=3.6'], 'dask': ['dask[distributed]>=2024.1']},
     python_requires='>=3.10',
     zip_safe=True,
     maintainer='refuel_ros developers',

@@ -7,36 +7,15 @@ import time
 import numpy as np
 
 from .dynamics.simulator import RTOL
-from .errors import RefuelError, clip, fold
+from .errors import RefuelError, fold
 from .control.gnc import ACTUATORS, FEEDBACKS, PD_DEFAULTS
-from .runs import check_run, default_duration, run_simulation, simulate
+from .progress import Progress
+from .runs import check_run, default_duration, simulate
+from .study.sweep import BATCH_RUNS
 
 DEFAULT_RATE_HZ = 1.0
-
-
-class Progress:
-    """A one-line progress bar on stderr, drawn only on a terminal and after 1 s."""
-
-    def __init__(self, label, stream=None):
-        self.label = label
-        self.stream = stream or sys.stderr  # the one of now, not of import time
-        self.start = time.monotonic()
-        self.enabled = self.stream.isatty()
-        self.drawn = False
-
-    def __call__(self, done, total):
-        if not self.enabled or time.monotonic() - self.start < 1.0:
-            return
-        width = 30
-        filled = int(width * done / max(total, 1))
-        self.stream.write(f'\r{self.label} [{"#" * filled}{"." * (width - filled)}] '
-                          f'{100.0 * done / max(total, 1):5.1f} %')
-        self.stream.flush()
-        self.drawn = True
-
-    def close(self):
-        if self.drawn:
-            self.stream.write('\n')
+WORKERS_MAX = 1024
+BATCH_MAX = 100_000
 
 
 GAIN_MAX = 1e9  # as pd_controller's parameters: beyond, every torque overflows or saturates
@@ -137,12 +116,7 @@ def cmd_simulate(args):
             if problem:
                 print(f'refuel: warning: {problem} (--step)', file=sys.stderr)
     sim = Simulator(scenario)
-    loop = loop_settings(args) if args.controller else {}
-    if not args.controller:
-        given = [f'--{k.replace("_", "-")}' for k, v in CONTROLLER_DEFAULTS.items()
-                 if getattr(args, k) != v]
-        if given:
-            raise RefuelError(f'{", ".join(given)}: controller options, for --controller pd')
+    loop = _loop(args)
     progress = Progress('simulating')
     start = time.monotonic()
     run = simulate(sim, duration, args.rate, args.step, args.rtol, progress, loop)
@@ -163,73 +137,34 @@ def cmd_simulate(args):
     return 0
 
 
-def sweep_variants(scenario, assignment):
-    """[(value text, Scenario)] for KEY=V1,V2,... applied to the scenario's YAML (KEY is a
-    dotted path such as transfer.rate or tanks.1.fuel)."""
-    import yaml
-
-    from .scenario import parse_scenario
-    if '=' not in assignment:
-        raise RefuelError(f'--set {assignment!r}: expected KEY=V1,V2,... (e.g. transfer.rate='
-                          '0.01,0.05)')
-    key, values = assignment.split('=', 1)
-    variants = []
-    for text in values.split(','):
-        data = yaml.safe_load(scenario.text)
-        try:
-            _assign(data, key.split('.'), yaml.safe_load(text))
-        except (LookupError, ValueError, TypeError, AttributeError, yaml.YAMLError):
-            raise RefuelError(f'--set: {_cut(key)}={_cut(text)}: no such key in scenario '
-                              f'{scenario.name}, or not a YAML value') from None
-        variants.append((text, parse_scenario(yaml.safe_dump(data, sort_keys=False),
-                                              f'{scenario.name} with {_cut(key)}={_cut(text)}')))
-    return key, variants
-
-
-def _assign(data, parts, value):
-    """data[p0][p1]...[pn] = value for an existing path (list indices are whole numbers)."""
-    node = data
-    for i, part in enumerate(parts):
-        if isinstance(node, list):
-            index = int(part)
-            if not 0 <= index < len(node):
-                raise IndexError(part)
-            part = index
-        elif not isinstance(node, dict) or part not in node and i < len(parts) - 1:
-            raise KeyError(part)
-        if i == len(parts) - 1:
-            node[part] = value
-        else:
-            node = node[part]
-
-
-def _cut(text):
-    """A user's text, escaped (no newline survives repr) and clipped for a message."""
-    return clip(repr(text)[1:-1], 60)
-
-
 def cmd_sweep(args):
-    from pathlib import Path
-
-    from .dynamics import Simulator
-    from .log import write_trajectory
     from .scenario import load_scenario
-    key, variants = sweep_variants(load_scenario(args.scenario), args.set)
-    print(f'{key:>16s} {"duration s":>11s} {"moved kg":>9s} {"|w| end/start":>14s} '
-          f'{"I_yy end/start":>15s} {"|H| change":>11s}')
-    for text, scenario in variants:
-        duration = args.duration if args.duration is not None else default_duration(scenario)
-        sim = Simulator(scenario)
-        tr = run_simulation(sim, duration, args.rate, None, RTOL, lambda done, total: None)
-        h = np.linalg.norm(tr.angular_momentum, axis=1)
-        w = np.linalg.norm(tr.omega, axis=1)
-        print(f'{text:>16s} {duration:11.1f} {tr.transferred[-1]:9.3f} {w[-1] / w[0]:14.6f} '
-              f'{tr.inertia[-1, 1, 1] / tr.inertia[0, 1, 1]:15.6f} {h[-1] / h[0] - 1:11.2e}')
-        if args.out:
-            write_trajectory(Path(args.out) / f'{key}={text}', tr, scenario, events=sim.events,
-                             generator='refuel simulate', integrator=f'DOP853 rtol={RTOL:g}',
-                             duration=duration, rate=args.rate, step=None, rtol=RTOL)
-    return 0
+    from .study.command import sweep_command
+    from .study.execute import Settings
+    if args.workers is not None and not 1 <= args.workers <= WORKERS_MAX:
+        raise RefuelError(f'--workers must be in [1, {WORKERS_MAX}], got {args.workers}')
+    if not 1 <= args.batch <= BATCH_MAX:
+        raise RefuelError(f'--batch must be in [1, {BATCH_MAX}], got {args.batch}')
+    if args.samples < 0:
+        raise RefuelError(f'--samples must be >= 0, got {args.samples}')
+    settings = Settings(duration=args.duration, rate_hz=args.rate, step=args.step,
+                        rtol=args.rtol, loop=_loop(args), baseline=args.baseline,
+                        logs=str(os.path.join(args.out, 'logs')) if args.logs else None)
+    return sweep_command(load_scenario(args.scenario), args.out, args.set, args.vary,
+                         args.samples, args.seed, settings, args.workers, args.scheduler,
+                         args.batch)
+
+
+def _loop(args):
+    """The controller settings of --controller pd, or {}; controller options without it are
+    refused rather than ignored."""
+    if args.controller:
+        return loop_settings(args)
+    given = [f'--{k.replace("_", "-")}' for k, v in CONTROLLER_DEFAULTS.items()
+             if getattr(args, k) != v]
+    if given:
+        raise RefuelError(f'{", ".join(given)}: controller options, for --controller pd')
+    return {}
 
 
 def cmd_resim(args):
@@ -337,21 +272,8 @@ def cmd_info(args):
     return 0
 
 
-def build_parser():
-    parser = argparse.ArgumentParser(prog='refuel', description=__doc__)
-    sub = parser.add_subparsers(dest='command', required=True)
-    sub.add_parser('scenarios', help='list the built-in scenarios').set_defaults(fn=cmd_scenarios)
-    sim = sub.add_parser('simulate', help='run a scenario offline (no ROS) and write a log')
-    sim.add_argument('scenario', nargs='?', default=None,
-                     help='built-in name or path to a .yaml file (default: oe_astro_nextsat)')
-    sim.add_argument('--duration', type=float, help='sim seconds (default: transfer + 10 %%)')
-    sim.add_argument('--rate', type=float, default=DEFAULT_RATE_HZ,
-                     help='output samples per sim second (default: %(default)s)')
-    sim.add_argument('--step', type=float,
-                     help='fixed RK4 step in s (default: adaptive DOP853 with event location)')
-    sim.add_argument('--rtol', type=float, default=RTOL, help='DOP853 relative tolerance')
-    sim.add_argument('--out', help='log directory to create (rosbag2 MCAP)')
-    loop = sim.add_argument_group('the example controller in the loop (in process, no ROS)')
+def _controller_options(parser):
+    loop = parser.add_argument_group('the example controller in the loop (in process, no ROS)')
     loop.add_argument('--controller', choices=('pd',), help='close the loop with the PD '
                       'attitude controller of pd_controller')
     loop.add_argument('--actuator', choices=ACTUATORS, default='torque',
@@ -373,14 +295,53 @@ def build_parser():
                       default=CONTROLLER_DEFAULTS['max_control_torque'],
                       help='torque norm limit, N m, as sim_node\'s parameter '
                       '(default: %(default)s)')
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(prog='refuel', description=__doc__)
+    sub = parser.add_subparsers(dest='command', required=True)
+    sub.add_parser('scenarios', help='list the built-in scenarios').set_defaults(fn=cmd_scenarios)
+    sim = sub.add_parser('simulate', help='run a scenario offline (no ROS) and write a log')
+    sim.add_argument('scenario', nargs='?', default=None,
+                     help='built-in name or path to a .yaml file (default: oe_astro_nextsat)')
+    sim.add_argument('--duration', type=float, help='sim seconds (default: transfer + 10 %%)')
+    sim.add_argument('--rate', type=float, default=DEFAULT_RATE_HZ,
+                     help='output samples per sim second (default: %(default)s)')
+    sim.add_argument('--step', type=float,
+                     help='fixed RK4 step in s (default: adaptive DOP853 with event location)')
+    sim.add_argument('--rtol', type=float, default=RTOL, help='DOP853 relative tolerance')
+    sim.add_argument('--out', help='log directory to create (rosbag2 MCAP)')
+    _controller_options(sim)
     sim.set_defaults(fn=cmd_simulate)
-    sweep = sub.add_parser('sweep', help='run a scenario for several values of one key')
-    sweep.add_argument('scenario')
-    sweep.add_argument('--set', required=True, metavar='KEY=V1,V2,...',
-                       help='dotted key in the scenario file, e.g. transfer.rate=0.01,0.05')
-    sweep.add_argument('--duration', type=float, help='sim seconds (default: transfer + 10 %%)')
+    sweep = sub.add_parser('sweep', help='run a scenario for many values: a cartesian '
+                           'product, a Monte Carlo; summary.csv and summary.md')
+    sweep.add_argument('scenario', help='built-in name or path to a .yaml file')
+    sweep.add_argument('--out', required=True, help='directory for summary.csv, summary.md '
+                       '(and logs/ with --logs)')
+    sweep.add_argument('--set', action='append', default=[], metavar='KEY=V1,V2,...',
+                       help='dotted key of the scenario file and its values, e.g. '
+                       'transfer.rate=0.5,1 (repeatable: the cartesian product)')
+    sweep.add_argument('--vary', action='append', default=[],
+                       metavar='KEY=normal(MEAN,STD)|uniform(LOW,HIGH)',
+                       help='a numeric key drawn for each Monte Carlo sample, e.g. '
+                       'attitude.angular_velocity.1=normal(0.01,0.001) (repeatable)')
+    sweep.add_argument('--samples', type=int, default=0, help='Monte Carlo samples')
+    sweep.add_argument('--seed', type=int, default=0, help='Monte Carlo seed (default: 0)')
+    sweep.add_argument('--baseline', action='store_true',
+                       help='pair each run with the same run without transfer')
+    sweep.add_argument('--duration', type=float, help='sim seconds (default: each run\'s '
+                       'transfer + 10 %%)')
     sweep.add_argument('--rate', type=float, default=DEFAULT_RATE_HZ, help='output samples/s')
-    sweep.add_argument('--out', help='directory for one log per value')
+    sweep.add_argument('--step', type=float, help='fixed RK4 step in s (runs one at a time)')
+    sweep.add_argument('--rtol', type=float, default=RTOL, help='DOP853 relative tolerance')
+    sweep.add_argument('--workers', type=int,
+                       help='local worker processes (default: the cores)')
+    sweep.add_argument('--scheduler', metavar='ADDRESS',
+                       help='a dask.distributed scheduler, e.g. tcp://10.0.0.5:8786')
+    sweep.add_argument('--batch', type=int, default=BATCH_RUNS,
+                       help='runs integrated together (default: %(default)s)')
+    sweep.add_argument('--logs', action='store_true', help='one log per run in OUT/logs')
+    _controller_options(sweep)
     sweep.set_defaults(fn=cmd_sweep)
     resim = sub.add_parser('resim', help='re-run a log\'s scenario and inputs, report deviations')
     resim.add_argument('log', help='log directory or .mcap file')

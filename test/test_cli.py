@@ -1,4 +1,5 @@
 """The refuel command: runs, summary, and errors without tracebacks."""
+import csv
 import subprocess
 import sys
 
@@ -41,20 +42,23 @@ def test_scenarios_lists_descriptions(capsys):
     assert 'trmm_55 ' in capsys.readouterr().out
 
 
-def test_sweep_runs_each_value_and_shows_rate_independence(tmp_path, capsys):
-    """PHYSICS.md §1.9: torque-free, ω(T)/ω(0) = I(0)/I(T) whatever ṁ; here with the
-    environment on it differs slightly per rate, and every variant writes its log."""
+def test_sweep_runs_each_value_and_writes_a_log_per_run(tmp_path, capsys):
+    """With the environment on (runs one at a time): every value its row and its log."""
     assert main(['sweep', 'oe_astro_nextsat', '--set', 'transfer.rate=0.01,0.05',
-                 '--duration', '1500', '--rate', '0.1', '--out', str(tmp_path)]) == 0
-    lines = capsys.readouterr().out.splitlines()
-    assert lines[0].split()[0] == 'transfer.rate' and len(lines) == 3
-    assert [line.split()[0] for line in lines[1:]] == ['0.01', '0.05']
-    assert all(float(line.split()[2]) == 14.5 for line in lines[1:])
-    assert (tmp_path / 'transfer.rate=0.05' / 'metadata.yaml').is_file()
+                 '--duration', '1500', '--rate', '0.1', '--out', str(tmp_path), '--logs',
+                 '--workers', '1']) == 0
+    out = capsys.readouterr()
+    assert 'one at a time (an orbit' in out.err
+    rows = list(csv.DictReader(open(tmp_path / 'summary.csv')))
+    assert [r['transfer.rate'] for r in rows] == ['0.01', '0.05']
+    assert all(float(r['transferred_kg']) == 14.5 for r in rows)
+    assert {'torque_gravity_gradient_peak_nm', 'torque_drag_rms_nm'} <= set(rows[0])
+    assert (tmp_path / 'logs' / 'run_000001' / 'metadata.yaml').is_file()
 
 
-def test_sweep_rejects_unknown_keys(capsys):
-    assert main(['sweep', 'oe_astro_nextsat', '--set', 'transfer.speed=1,2']) == 2
+def test_sweep_rejects_unknown_keys(tmp_path, capsys):
+    assert main(['sweep', 'oe_astro_nextsat', '--set', 'transfer.speed=1,2',
+                 '--out', str(tmp_path)]) == 2
     assert 'transfer.speed' in capsys.readouterr().err
 
 

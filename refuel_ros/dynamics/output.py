@@ -132,6 +132,17 @@ class Trajectory:
             values[name] = values[name].reshape(len(samples), -1)
         return cls(**_labels(first), **values)
 
+    @classmethod
+    def from_columns(cls, columns, n):
+        """A Trajectory from one Sample whose numbers are arrays of n samples each (or
+        constants, repeated): what ``Simulator._sample`` returns for arrays of states."""
+        values = {name: _column(getattr(columns, name), n) for name in _ARRAYS}
+        for name in _MAPS:
+            values[name] = {k: _column(v, n) for k, v in getattr(columns, name).items()}
+        for name in _PER_ITEM:
+            values[name] = values[name].reshape(n, -1)
+        return cls(**_labels(columns), **values)
+
     def sample(self, i):
         """Sample i (what a node publishes for one step)."""
         values = {name: _plain(getattr(self, name)[i]) for name in _ARRAYS}
@@ -163,6 +174,16 @@ class Trajectory:
 
 def _labels(record):
     return {name: getattr(record, name) for name in _LABELS}
+
+
+def _column(value, n):
+    """(n, ...) float array of a value whose leaves are scalars or (n,) arrays; nested
+    tuples become the trailing axes, in order (a tuple of rows: (n, 3, 3))."""
+    if isinstance(value, (tuple, list)):
+        if not value:
+            return np.zeros((n, 0))
+        return np.stack([_column(v, n) for v in value], axis=1)
+    return np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
 
 
 def _plain(value):

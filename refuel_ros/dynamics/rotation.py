@@ -52,6 +52,12 @@ def euler321_of_rows(r_nb):
             math.atan2(r_nb[1][0], r_nb[0][0]))
 
 
+def euler321_of_rows_many(r_nb):
+    """``euler321_of_rows`` for rows whose entries are arrays (one element per sample)."""
+    return (np.arctan2(r_nb[2][1], r_nb[2][2]), -np.arcsin(np.clip(r_nb[2][0], -1.0, 1.0)),
+            np.arctan2(r_nb[1][0], r_nb[0][0]))
+
+
 def transpose_times(a, b):
     """aᵀ b for 3×3 matrices given as rows."""
     return tuple(tuple(a[0][i] * b[0][j] + a[1][i] * b[1][j] + a[2][i] * b[2][j]

@@ -584,7 +584,9 @@ class Simulator:
             t_bound = self.t + self.limits.time_to_bound(rate, self.transferred, slope)
             t_break = next((b for b in self._breaks if b > self.t), math.inf)
             seg_end = min(times[-1], t_bound, t_break, ramp_end, self._rcs_break())
-            last = seg_end >= times[-1]
+            # a sample at the instant the flow stops shows the flow after the stop, also
+            # when it ends the run (a chunked run then equals one advance)
+            last = seg_end >= times[-1] and t_bound > seg_end
             mask = (times >= self.t) & ((times <= seg_end) if last else (times < seg_end))
             t0 = self.t
             self._integrate(seg_end, (t0, rate, slope), times[mask], rtol, atol, samples)
@@ -795,8 +797,10 @@ class Simulator:
             self.rcs.firing = now
         return Trajectory.from_samples(out)
 
-    def _sample(self, t, state, rate, control):
-        """Outputs for one state; plain floats throughout (see rotation.py for why)."""
+    def _sample(self, t, state, rate, control, euler=euler321_of_rows):
+        """Outputs for one state; plain floats throughout (see rotation.py for why). Without
+        effectors or an orbit the same lines take arrays for t, rate and each state component
+        (study/batch.py: many samples at once) with euler = euler321_of_rows_many."""
         q = _unit(state[:4])
         omega, x = state[4:7], state[7]
         i6, idot6, _ = self._poly.at(x, rate)
@@ -844,7 +848,7 @@ class Simulator:
         forces['total'] = tuple(sum(parts) for parts in zip(*forces.values()))
         rotational = 0.5 * sum(w * h for w, h in zip(omega, h_body))
         return Sample(
-            t=t, quaternion=q, omega=tuple(omega), euler_321=euler321_of_rows(r_frame),
+            t=t, quaternion=q, omega=tuple(omega), euler_321=euler(r_frame),
             mass=mass, com=com, inertia=inertia, fuel=self._fuel_of(state),
             flow_rate=rate, transferred=x, torques=torques, forces=forces,
             angular_momentum=times_vector(r_nb, tuple(a + b for a, b in zip(h_body, internal))),

@@ -1,0 +1,118 @@
+"""``refuel sweep``: plan, run and report a sweep (cli.py parses the arguments into this)."""
+import sys
+import time
+from pathlib import Path
+
+from ..dynamics import Simulator
+from ..errors import RefuelError, fold
+from ..progress import Progress
+from ..runs import check_run, default_duration
+from . import batch, sweep
+from .execute import Settings
+from .spec import plan as make_plan
+
+SHOWN_ROWS = 20  # a sweep this small also prints its table
+SHOWN = ('transferred_kg', 'omega_ratio_x', 'omega_ratio_y', 'omega_ratio_z',
+         'inertia_ratio_xx', 'inertia_ratio_yy', 'inertia_ratio_zz', 'attitude_dev_max_rad',
+         'effort_torque_integral_nms', 'baseline_effort_torque_integral_nms')
+
+
+def sweep_command(scenario, out, sets=(), varies=(), samples=0, seed=0, settings=None,
+                  workers=None, scheduler=None, batch_runs=sweep.BATCH_RUNS):
+    """Run the sweep into directory out; returns the exit status (130 after a Ctrl-C)."""
+    settings = settings or Settings()
+    plan = make_plan(scenario, sets, varies, samples, seed)
+    first = plan.scenario(0)
+    duration = settings.duration if settings.duration is not None else default_duration(first)
+    check_run(duration, settings.rate_hz, settings.step, settings.rtol)
+    reason = batch.unbatchable(Simulator(first), settings.loop, settings.step)
+    if reason:
+        print(f'refuel: note: the runs go one at a time ({reason}): no batched integration',
+              file=sys.stderr)
+        settings = _replace(settings, batch=False)
+    out = Path(out)
+    if (out / 'summary.csv').exists():
+        raise RefuelError(f'{out}: already holds a sweep (summary.csv); choose a new directory')
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise RefuelError(f'{out}: cannot create the sweep directory: '
+                          f'{exc.strerror or exc}') from None
+    workers = workers or sweep.default_workers()
+    header = _header(plan, settings, batch_runs)
+    progress = Progress('sweep', counting='runs')
+    start = time.monotonic()
+    outcome = sweep.run(plan, settings, out, workers, scheduler, progress, header, batch_runs)
+    progress.close()
+    wall = time.monotonic() - start
+    return _report(plan, outcome, out, wall)
+
+
+def _replace(settings, **changes):
+    from dataclasses import replace
+    return replace(settings, **changes)
+
+
+def _header(plan, settings, batch_runs):
+    lines = [f'# Sweep of {plan.base.name}', '',
+             f'- scenario: {fold(plan.base.description, 200)}',
+             f'- runs: {len(plan.runs)}']
+    for key, values in plan.sets:
+        lines.append(f'- set `{key}` = {", ".join(map(str, values))}')
+    for vary in plan.varies:
+        lines.append(f'- vary `{vary.key}` ~ {vary.text()}')
+    if plan.varies:
+        lines.append(f'- Monte Carlo: {plan.samples} samples, seed {plan.seed} '
+                     '(numpy PCG64, key by key in this order)')
+    duration = (f'{settings.duration:g} s' if settings.duration is not None
+                else 'each run\'s transfer + 10 %')
+    integrator = f'RK4 dt = {settings.step:g} s' if settings.step else \
+        f'DOP853 rtol = {settings.rtol:g}'
+    lines += [f'- duration: {duration}; output {settings.rate_hz:g} samples/s; {integrator}',
+              '- batched: ' + (f'up to {batch_runs} runs per integration' if settings.batch
+                               else 'no'),
+              f'- baseline (the same run with no flow): {"yes" if settings.baseline else "no"}',
+              f'- controller: {settings.loop.get("controller", "none")}'
+              + (f' ({settings.loop["actuator"]} actuator, {settings.loop["feedback"]} '
+                 f'feedback, kp {settings.loop["kp"]:g}, kd {settings.loop["kd"]:g})'
+                 if settings.loop else ''),
+              '- frames: ω and torques in stack axes, I about the COM in stack axes; SI units']
+    return lines
+
+
+def _report(plan, outcome, out, wall):
+    results = sorted(outcome.results, key=lambda r: r.index)
+    failed = [r for r in results if r.status != 'ok']
+    batched = sum(r.batched for r in results)
+    print(f'{len(results)} of {len(plan.runs)} runs in {wall:.1f} s ({batched} batched, '
+          f'{len(results) - batched} one at a time, {len(failed)} failed)')
+    if len(results) <= SHOWN_ROWS:
+        _print_rows(plan, results)
+    for r in failed[:5]:
+        print(f'run {r.index}: {r.status}')
+    print(f'table         {out / "summary.csv"}, {out / "summary.md"}')
+    if outcome.interrupted:
+        print(f'refuel: interrupted: the {len(results)} finished runs are in the table',
+              file=sys.stderr)
+        return 130
+    if outcome.problem:
+        print(f'refuel: error: {outcome.problem}; the {len(results)} finished runs are in '
+              'the table', file=sys.stderr)
+        return 1
+    return 0
+
+
+def _print_rows(plan, results):
+    shown = [c for c in SHOWN if any(c in r.row for r in results)]
+    names = ['run', *plan.keys, *shown]
+    print('  '.join(f'{n:>14s}' for n in names))
+    for r in results:
+        cells = [str(r.index), *(_fmt(v) for _, v in plan.runs[r.index]),
+                 *(_fmt(r.row.get(c, float('nan'))) for c in shown)]
+        print('  '.join(f'{c:>14s}' for c in cells))
+
+
+def _fmt(value):
+    if isinstance(value, float):
+        return '-' if value != value else f'{value:.8g}'
+    return fold(str(value), 14)

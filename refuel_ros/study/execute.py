@@ -1,0 +1,133 @@
+"""One unit of a sweep's work, as a worker process (local or Dask) runs it: a few runs of one
+scenario, batched (study/batch.py) when they can be, else one at a time. A unit carries text
+only (the scenario's YAML and the assignments) and returns rows only, so that it pickles
+cheaply and a remote worker needs nothing from the caller's machine (but --logs' directory).
+"""
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..dynamics import Simulator
+from ..errors import RefuelError, fold
+from ..runs import default_duration, simulate
+from . import batch, metrics
+from .spec import build
+
+STATUS_CHARS = 300
+
+
+@dataclass(frozen=True)
+class Base:
+    """What spec.build needs of the swept scenario."""
+
+    name: str
+    text: str
+
+
+@dataclass(frozen=True)
+class Settings:
+    """How every run of a sweep runs (the options of ``refuel sweep``)."""
+
+    duration: float = None  # s; None: each run's transfer plus 10 %
+    rate_hz: float = 1.0
+    step: float = None
+    rtol: float = 1e-11
+    loop: dict = field(default_factory=dict)  # runs.simulate's controller settings
+    baseline: bool = False
+    logs: str = None  # directory for one log per run
+    batch: bool = True
+
+
+@dataclass(frozen=True)
+class Unit:
+    base: Base
+    runs: tuple  # ((index, ((key, value), ...)), ...)
+    settings: Settings
+
+
+@dataclass(frozen=True)
+class Result:
+    index: int
+    row: dict
+    status: str  # 'ok' or why the run has no numbers
+    batched: bool
+
+
+def run_unit(unit):
+    """[Result] of every run of unit, in its order."""
+    s = unit.settings
+    cases, results = [], []
+    for index, assignments in unit.runs:
+        try:
+            scenario = build(unit.base, assignments, label=f'run {index}')
+            pair = [scenario, build(unit.base, assignments, True, f'run {index}')] \
+                if s.baseline else [scenario]
+            duration = s.duration if s.duration is not None else default_duration(scenario)
+            cases.append((index, pair, duration))
+        except RefuelError as exc:
+            results.append(Result(index, {}, _status(exc), False))
+    if s.batch and len(cases) > 1 and _batchable(cases, s):
+        try:
+            results += _batched(cases, s)
+            return sorted(results, key=lambda r: r.index)
+        except batch.BatchFailed:
+            pass  # one at a time: each run then stops with its own message
+    results += [_single(index, pair, duration, s) for index, pair, duration in cases]
+    return sorted(results, key=lambda r: r.index)
+
+
+def _batchable(cases, s):
+    return all(batch.unbatchable(Simulator(sc), s.loop, s.step) is None
+               for _, pair, _ in cases for sc in pair)
+
+
+def _batched(cases, s):
+    sims = [Simulator(sc) for _, pair, _ in cases for sc in pair]
+    durations = [d for _, pair, d in cases for _ in pair]
+    trajectories = batch.integrate(sims, durations, s.rate_hz, s.rtol)
+    width = 2 if s.baseline else 1
+    out = []
+    for k, (index, pair, duration) in enumerate(cases):
+        runs = [(sim, tr, None) for sim, tr in zip(sims[k * width:(k + 1) * width],
+                                                   trajectories[k * width:(k + 1) * width])]
+        out.append(_result(index, pair, runs, s, True))
+    return out
+
+
+def _single(index, pair, duration, s):
+    try:
+        runs = []
+        for scenario in pair:
+            sim = Simulator(scenario)
+            run = simulate(sim, duration, s.rate_hz, s.step, s.rtol, lambda d, t: None, s.loop)
+            runs.append((sim, run.trajectory, run))
+        return _result(index, pair, runs, s, False)
+    except RefuelError as exc:
+        return Result(index, {}, _status(exc), False)
+
+
+def _result(index, pair, runs, s, batched):
+    """The row of one run (runs: [(sim, trajectory, runs.Run or None)], the baseline second)."""
+    efforts = [_effort(sim, run) if s.loop else None for sim, _, run in runs]
+    baseline = runs[1][1] if len(runs) > 1 else None
+    row = metrics.row(runs[0][1], baseline, efforts[0], efforts[1] if baseline else None)
+    if s.logs:
+        for (sim, tr, run), scenario, tag in zip(runs, pair, ('', '_baseline')):
+            _write_log(Path(s.logs) / f'run_{index:06d}{tag}', sim, tr, run, scenario, s)
+    return Result(index, row, 'ok', batched)
+
+
+def _effort(sim, run):
+    return run.effort.values(wheels=sim.wheels is not None, thrusters=sim.rcs is not None)
+
+
+def _write_log(path, sim, tr, run, scenario, s):
+    from ..log import write_trajectory
+    integrator = f'RK4 dt={s.step}' if s.step else f'DOP853 rtol={s.rtol}'
+    write_trajectory(path, tr, scenario, events=sim.events,
+                     readings=run.readings if run is not None else (),
+                     generator='refuel sweep', integrator=integrator, duration=float(tr.t[-1]),
+                     rate=s.rate_hz, step=s.step, rtol=s.rtol, **s.loop)
+
+
+def _status(exc):
+    return 'error: ' + fold(exc.one_line(), STATUS_CHARS)
