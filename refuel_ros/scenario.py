@@ -995,6 +995,12 @@ _UniqueKeyLoader.add_implicit_resolver(
     list('-+0123456789.'))
 
 
+def scenario_data(text):
+    """The dictionary of a scenario's YAML text as parse_scenario reads it (YAML 1.2 floats
+    such as 490.0e3 are numbers); for text that parse_scenario accepted already."""
+    return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader subclass)
+
+
 def scenario_from_dict(data, source='<scenario>', text=None):
     """Validate a scenario given as a dictionary (as parsed from YAML)."""
     top = _Section(data, '', source)

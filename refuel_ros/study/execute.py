@@ -65,9 +65,11 @@ def run_unit(unit):
             cases.append((index, pair, duration))
         except RefuelError as exc:
             results.append(Result(index, {}, _status(exc), False))
-    if s.batch and len(cases) > 1 and _batchable(cases, s):
+    sims = [Simulator(sc) for _, pair, _ in cases for sc in pair] \
+        if s.batch and len(cases) > 1 else []
+    if sims and all(batch.unbatchable(sim, s.loop, s.step) is None for sim in sims):
         try:
-            results += _batched(cases, s)
+            results += _batched(cases, sims, s)
             return sorted(results, key=lambda r: r.index)
         except batch.BatchFailed:
             pass  # one at a time: each run then stops with its own message
@@ -75,13 +77,7 @@ def run_unit(unit):
     return sorted(results, key=lambda r: r.index)
 
 
-def _batchable(cases, s):
-    return all(batch.unbatchable(Simulator(sc), s.loop, s.step) is None
-               for _, pair, _ in cases for sc in pair)
-
-
-def _batched(cases, s):
-    sims = [Simulator(sc) for _, pair, _ in cases for sc in pair]
+def _batched(cases, sims, s):
     durations = [d for _, pair, d in cases for _ in pair]
     trajectories = batch.integrate(sims, durations, s.rate_hz, s.rtol)
     width = 2 if s.baseline else 1

@@ -7,6 +7,7 @@ Keys are the scenario file's dotted paths, list indices included (``tanks.1.fuel
 (common random numbers: the combinations differ only by what was set).
 """
 import copy
+import functools
 import itertools
 import math
 import re
@@ -16,7 +17,10 @@ import numpy as np
 import yaml
 
 from ..errors import RefuelError, clip
-from ..scenario import parse_scenario
+from ..scenario import scenario_data, scenario_from_dict
+
+# C emitter when PyYAML has libyaml (ten times faster: a Monte Carlo writes one file per run)
+_DUMPER = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)
 
 RUNS_MAX = 1_000_000
 _DISTRIBUTION = re.compile(r'^\s*(normal|uniform)\s*\(([^,()]*),([^,()]*)\)\s*$')
@@ -65,7 +69,7 @@ def cut(text):
 def plan(base, sets=(), varies=(), samples=0, seed=0):
     """The Plan of a sweep of Scenario base; RefuelError for an unknown key, a value that
     gives no valid scenario, a distribution that is no distribution."""
-    data = yaml.safe_load(base.text)
+    data = scenario_data(base.text)
     parsed_sets = [_parse_set(data, text) for text in sets]
     parsed_varies = [_parse_vary(data, text) for text in varies]
     if parsed_varies and samples < 1:
@@ -93,15 +97,21 @@ def plan(base, sets=(), varies=(), samples=0, seed=0):
 
 def build(base, assignments, baseline=False, label='run'):
     """Scenario base with assignments ((key, value), ...); baseline: no flow."""
-    data = yaml.safe_load(base.text)
+    data = copy.deepcopy(_data(base.text))
     for key, value in assignments:
         assign(data, key, value)
     if baseline:
         data['transfer']['rate'] = 0.0
-    text = yaml.safe_dump(data, sort_keys=False)
     what = ', '.join(f'{cut(k)}={_show(v)}' for k, v in assignments)
-    return parse_scenario(text, f'{base.name} {label}' + (f' ({what})' if what else '')
-                          + (' baseline' if baseline else ''))
+    source = f'{base.name} {label}' + (f' ({what})' if what else '') \
+        + (' baseline' if baseline else '')
+    return scenario_from_dict(data, source, yaml.dump(data, Dumper=_DUMPER, sort_keys=False))
+
+
+@functools.lru_cache(maxsize=4)
+def _data(text):
+    """The swept scenario's dictionary, parsed once per process (runs copy it)."""
+    return scenario_data(text)
 
 
 def assign(data, key, value):

@@ -8,6 +8,7 @@ any --workers and any --scheduler give the same rows, bit for bit.
 import concurrent.futures as cf
 import os
 import signal
+import threading
 import time
 from contextlib import closing
 from dataclasses import dataclass
@@ -56,6 +57,8 @@ def run(plan, settings, out, workers=1, scheduler=None, progress=None, header=()
     def save():
         table.write(out, plan.keys, outcome.results, plan.runs, header)
 
+    main = threading.current_thread() is threading.main_thread()  # signals only go there
+    previous = signal.signal(signal.SIGINT, _interrupt_once) if main else None
     try:
         with closing(_execute(work, workers, scheduler)) as finished:
             for results in finished:
@@ -72,7 +75,16 @@ def run(plan, settings, out, workers=1, scheduler=None, progress=None, header=()
         outcome.problem = 'a worker process died (killed, or out of memory?)'
     finally:
         save()
+        if main:
+            signal.signal(signal.SIGINT, previous)
     return outcome
+
+
+def _interrupt_once(signum, frame):
+    """The first Ctrl-C stops the sweep; more while it stops the workers and writes the
+    table are ignored (they would leave workers running or the table half done)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    raise KeyboardInterrupt
 
 
 def _execute(work, workers, scheduler):
