@@ -306,3 +306,25 @@ def test_ctrl_c_keeps_the_finished_rows_in_a_valid_table(tmp_path, signals):
     assert all(float(r['transferred_kg']) > 0.0 for r in rows)
     md = (out / 'summary.md').read_text().splitlines()
     assert sum(line.startswith('| ') for line in md) == len(rows) + 1
+
+
+def test_the_batch_error_norm_is_the_largest_run_norm_of_scipys_dop853():
+    """Against scipy's own DOP853 norm of each run alone: the batch takes the largest (an
+    RMS over the whole batch would let one run's error grow with the batch size)."""
+    from scipy.integrate._ivp.rk import DOP853
+    rng = np.random.default_rng(5)
+    runs, stages = 3, DOP853.n_stages + 1
+    k = rng.normal(size=(stages, batch.STATE, runs))
+    k[:, :, 2] *= 1e-6  # a quiet run
+    scale = rng.uniform(0.5, 2.0, size=(batch.STATE, runs))
+
+    def solver(n):
+        s = DOP853.__new__(DOP853) if n is None else batch.BatchDOP853.__new__(
+            batch.BatchDOP853)
+        s.runs = n
+        return s
+    alone = [DOP853._estimate_error_norm(solver(None), k[:, :, j], 0.1, scale[:, j])
+             for j in range(runs)]
+    together = batch.BatchDOP853._estimate_error_norm(
+        solver(runs), k.reshape(stages, -1), 0.1, scale.ravel())
+    assert together == pytest.approx(max(alone), rel=1e-14)
