@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 # ament_index lookups (rclpy's share/ data) need the venv as a prefix; nothing sets it for us.
 export AMENT_PREFIX_PATH := $(abspath $(VENV))$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))
 
-.PHONY: venv run simulate test bench clean
+.PHONY: venv run simulate test bench study clean
 ROS_ARGS ?=
 
 venv: $(STAMP)
@@ -33,11 +33,16 @@ simulate: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
+# docs/study.md and docs/study/*.png from scratch (the thesis's chapter 3 with refuel sweep)
+study: $(STAMP)
+	$(BIN)/python -m refuel_ros.study.report --out docs
+
 bench: $(STAMP)
 	$(BIN)/python bench/bench_dynamics.py
 	$(BIN)/python bench/bench_environment.py
 	$(BIN)/python bench/bench_effectors.py
 	$(BIN)/python bench/bench_node.py
+	$(BIN)/python bench/bench_study.py
 
 clean:
 	rm -rf $(VENV) build install log runs .pytest_cache

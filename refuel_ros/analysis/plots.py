@@ -32,6 +32,7 @@ class Panel:
     series: list = field(default_factory=list)
     note: str = ''  # set by tidy(): 'round-off only ...' or 'constant ...'
     ylim: tuple = None
+    yscale: str = 'linear'  # or 'log' (magnitudes of very different sizes)
 
 
 @dataclass
@@ -252,6 +253,7 @@ def render(figures, out_dir):
             for s in panel.series:
                 ax.plot(s.t, s.y, label=s.label, linewidth=1.0)
             ax.set_ylabel(panel.ylabel)
+            ax.set_yscale(panel.yscale)
             ax.grid(True, alpha=0.3)
             if panel.ylim is not None:
                 ax.set_ylim(*panel.ylim)

@@ -65,9 +65,8 @@ def run_unit(unit):
             cases.append((index, pair, duration))
         except RefuelError as exc:
             results.append(Result(index, {}, _status(exc), False))
-    sims = [Simulator(sc) for _, pair, _ in cases for sc in pair] \
-        if s.batch and len(cases) > 1 else []
-    if sims and all(batch.unbatchable(sim, s.loop, s.step) is None for sim in sims):
+    sims = [Simulator(sc) for _, pair, _ in cases for sc in pair] if s.batch else []
+    if len(sims) > 1 and all(batch.unbatchable(sim, s.loop, s.step) is None for sim in sims):
         try:
             results += _batched(cases, sims, s)
             return sorted(results, key=lambda r: r.index)

@@ -6,6 +6,7 @@ Which runs share a batch depends on the plan and the batch size only, never on t
 any --workers and any --scheduler give the same rows, bit for bit.
 """
 import concurrent.futures as cf
+from concurrent.futures.process import BrokenProcessPool
 import os
 import signal
 import threading
@@ -71,7 +72,7 @@ def run(plan, settings, out, workers=1, scheduler=None, progress=None, header=()
                     last_write = now
     except KeyboardInterrupt:
         outcome.interrupted = True
-    except cf.process.BrokenProcessPool:
+    except BrokenProcessPool:
         outcome.problem = 'a worker process died (killed, or out of memory?)'
     finally:
         save()
