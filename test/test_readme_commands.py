@@ -39,6 +39,9 @@ RULES = [
     (r'^(\.venv/bin/sim_node --ros-args .*lockstep:=true.*)duration_s:=60\.0$',
      r'\1duration_s:=3.0'),
     (r'^kill \$!$', r'\g<0>'),
+    (r'^make study\b.*', None),  # minutes; test_study_report.py runs its reduced version
+    (r'^\.venv/bin/dask (scheduler|worker) .* &$', r'\g<0>'),
+    (r'^kill %[12] && wait %[12] \|\| true$', r'\g<0>'),
 ]
 
 

@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -271,12 +272,28 @@ def test_the_progress_line_shows_count_rate_and_eta():
     assert '25/100 runs' in line and '2.5/s' in line and 'ETA 30 s' in line
 
 
-def _pgroup_alive(pgid):
-    try:
-        os.killpg(pgid, 0)
-        return True
-    except ProcessLookupError:
-        return False
+def _group_members(pgid):
+    """Live (not zombie) processes of process group pgid, from /proc."""
+    members = []
+    for stat in Path('/proc').glob('[0-9]*/stat'):
+        try:
+            fields = stat.read_text().rsplit(')', 1)[1].split()
+        except OSError:  # gone meanwhile
+            continue
+        if int(fields[2]) == pgid and fields[0] != 'Z':
+            members.append(stat.parent.name)
+    return members
+
+
+def _pgroup_gone(pgid):
+    """True once no live process of the group is left (the forkserver leaves when it sees
+    its parent's pipe close: waited for, within BOUND_S)."""
+    deadline = time.monotonic() + BOUND_S
+    while _group_members(pgid):
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
 
 
 @pytest.mark.parametrize('signals', [1, 2])
@@ -300,7 +317,7 @@ def test_ctrl_c_keeps_the_finished_rows_in_a_valid_table(tmp_path, signals):
     stdout, stderr = proc.communicate(timeout=BOUND_S)
     assert proc.returncode == 130, stderr
     assert 'interrupted' in stderr and 'Traceback' not in stderr + stdout
-    assert not _pgroup_alive(proc.pid)
+    assert _pgroup_gone(proc.pid)
     rows = _table(table)
     assert 1 <= len(rows) < 40 and all(r['status'] == 'ok' for r in rows)
     assert all(float(r['transferred_kg']) > 0.0 for r in rows)

@@ -41,6 +41,7 @@ class Figure:
     title: str
     panels: list
     scale: float = 0.0  # size of the signal round-off is judged against (0: the panels')
+    xlabel: str = 'sim time (s)'
 
 
 def euler_deg(arrays):
@@ -264,7 +265,7 @@ def render(figures, out_dir):
             if len(panel.series) > 1 or '=' in panel.series[0].label:
                 # outside the axes, right: a legend never covers a curve
                 ax.legend(fontsize='small', loc='upper left', bbox_to_anchor=(1.01, 1.0))
-        axes[-1, 0].set_xlabel('sim time (s)')
+        axes[-1, 0].set_xlabel(fig_data.xlabel)
         fig.suptitle(fig_data.title)
         fig.tight_layout()
         path = out_dir / f'{fig_data.name}.png'

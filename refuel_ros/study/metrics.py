@@ -7,13 +7,18 @@ the COM in stack axes.
                         spin about a principal axis (d(I_ii ω_i)/dt = 0, PHYSICS.md §1.9)
 * torque_<source>_peak  max over the samples of |τ| (N·m); _rms: sqrt(∫|τ|² dt / T)
 * attitude_dev_*        the rotation angle between the run's attitude and its baseline's (the
-                        same run with no flow) at the same sample times (rad); rate_dev_max
-                        max |ω − ω_baseline| (rad/s)
+                        same run with no flow) at the same sample times: largest and at the
+                        end (rad), and the first time it exceeds 1° (s; empty if never: a
+                        spinning stack's phase drifts until the largest is π);
+                        rate_dev_max max |ω − ω_baseline| (rad/s)
 * effort_*              control.effort.Effort.values (and baseline_effort_*)
 """
+import math
+
 import numpy as np
 
 AXES = 'xyz'
+ONE_DEGREE = math.radians(1.0)
 
 
 def row(tr, baseline=None, effort=None, baseline_effort=None):
@@ -33,6 +38,8 @@ def row(tr, baseline=None, effort=None, baseline_effort=None):
         angle = attitude_angle(tr.quaternion, baseline.quaternion)
         out['attitude_dev_max_rad'] = float(angle.max())
         out['attitude_dev_end_rad'] = float(angle[-1])
+        apart = np.flatnonzero(angle > ONE_DEGREE)
+        out['attitude_dev_1deg_s'] = float(t[apart[0]] - t[0]) if len(apart) else math.nan
         out['rate_dev_max_rad_s'] = float(np.linalg.norm(tr.omega - baseline.omega,
                                                          axis=1).max())
     for prefix, values in (('effort_', effort), ('baseline_effort_', baseline_effort)):

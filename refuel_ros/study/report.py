@@ -271,7 +271,14 @@ def results_table(study, row, free_row, baseline, start, end):
                       f'{_g(baseline.get(key, math.nan))} | {_g(number(free_row, key))} | |')
     study.add(f'| largest attitude difference to the baseline | '
               f'{math.degrees(number(row, "attitude_dev_max_rad")):.4g}° | | '
-              f'{math.degrees(number(free_row, "attitude_dev_max_rad")):.4g}° | |', '')
+              f'{math.degrees(number(free_row, "attitude_dev_max_rad")):.4g}° | |',
+              f'| first 1° apart from the baseline | {_seconds(row)} | | '
+              f'{_seconds(free_row)} | |', '')
+
+
+def _seconds(row):
+    t = number(row, 'attitude_dev_1deg_s')
+    return 'never' if t != t else f'{t:g} s'
 
 
 def _g(value, digits=8):
@@ -329,14 +336,14 @@ def flow_rate_section(study):
               'the same torque-free (batched). The same 16.8 t moves at every rate; only the '
               'time it takes changes.', '',
               '| rate kg/s | duration s | ω_y(T)/ω_y(0) in orbit | torque-free | '
-              'I_yy(0)/I_yy(T) | attitude difference to baseline | RMS gravity gradient N·m |',
+              'I_yy(0)/I_yy(T) | first 1° apart from the baseline | RMS gravity gradient N·m |',
               '|---|---|---|---|---|---|---|')
     for row, free_row in zip(rows, free):
         study.add(f'| {row["transfer.rate"]} | {number(row, "duration_s"):g} | '
                   f'{_g(number(row, "omega_ratio_y"), 6)} | '
                   f'{_g(number(free_row, "omega_ratio_y"), 10)} | '
                   f'{_g(number(free_row, "inertia_ratio_yy"), 10)} | '
-                  f'{math.degrees(number(row, "attitude_dev_max_rad")):.4g}° | '
+                  f'{_seconds(row)} | '
                   f'{_g(number(row, "torque_gravity_gradient_rms_nm"), 4)} |')
     study.add('')
     series = []
@@ -347,7 +354,8 @@ def flow_rate_section(study):
         x = np.interp(t, moved.t, moved.fields['data'][:, 1] - moved.fields['data'][0, 1])
         series.append(Series(f'{row["transfer.rate"]} kg/s', x, w[:, 1] / w[0, 1]))
     study.figure(Figure('flow_rate', f'{FLOW_CASE}: ω_y against the mass moved, per flow rate '
-                        '(mission environment)', [Panel('ω_y(t)/ω_y(0)', series)]))
+                        '(mission environment)', [Panel('ω_y(t)/ω_y(0)', series)],
+                        xlabel='propellant moved (kg)'))
     spread = [number(r, 'omega_ratio_y') for r in free]
     moved = [number(r, 'transferred_kg') for r in free]
     if max(moved) - min(moved) > 1e-9 * max(moved):
@@ -357,11 +365,13 @@ def flow_rate_section(study):
         study.add(f'Torque-free, the end ratio is the same at every rate to '
                   f'{max(spread) - min(spread):.1e}: the rate sets only how long the transfer '
                   'takes.', '')
-    deviations = [number(r, 'attitude_dev_max_rad') for r in rows]
-    trend = 'grows' if deviations[0] > deviations[-1] else 'does not grow'
-    study.add(f'In orbit the attitude difference to the baseline {trend} as the flow slows '
-              f'({math.degrees(deviations[0]):.3g}° at {rows[0]["transfer.rate"]} kg/s, '
-              f'{math.degrees(deviations[-1]):.3g}° at {rows[-1]["transfer.rate"]} kg/s).', '')
+    apart = [f'{r["transfer.rate"]} kg/s: {_seconds(r)}' for r in rows]
+    same = max(moved) - min(moved) <= 1e-9 * max(moved)
+    study.add('In orbit the attitude is first 1° from the baseline\'s at ' + '; '.join(apart)
+              + '.' + (' The end rates are those of the same mass moved; what the flow rate '
+                       'changes is how long the environment acts on the changing stack, and '
+                       'how long a difference in rate has to turn into a difference in '
+                       'attitude.' if same else ''), '')
 
 
 def monte_carlo_section(study):
@@ -399,14 +409,13 @@ def monte_carlo_section(study):
     study.add('', f'Torque-free, every sample ends at its own I_yy(0)/I_yy(T) (largest '
               f'relative gap {gap:.1e}): the uncertainty in the damping is the uncertainty of '
               'the mass properties, whatever the rates or the flow rate.', '')
-    study.figure(Figure('monte_carlo', f'{MC_CASE}: ω_y(T)/ω_y(0) per sample, in orbit and '
-                        'torque-free', [
-                            Panel('ω_y(T)/ω_y(0)', [
-                                Series('in orbit', np.arange(len(ok)),
-                                       np.sort([number(r, 'omega_ratio_y') for r in ok])),
-                                Series('torque-free', np.linspace(0, len(ok), len(ok_free)),
-                                       np.sort([number(r, 'omega_ratio_y')
-                                                for r in ok_free]))])]))
+    orbit = np.sort([number(r, 'omega_ratio_y') for r in ok])
+    alone = np.sort([number(r, 'omega_ratio_y') for r in ok_free])
+    study.figure(Figure('monte_carlo', f'{MC_CASE}: distribution of ω_y(T)/ω_y(0)', [
+        Panel('fraction of samples ≤', [
+            Series(f'in orbit ({len(orbit)})', orbit, np.arange(1, len(orbit) + 1) / len(orbit)),
+            Series(f'torque-free ({len(alone)})', alone,
+                   np.arange(1, len(alone) + 1) / len(alone))])], xlabel='ω_y(T)/ω_y(0)'))
 
 
 def effort_section(study):

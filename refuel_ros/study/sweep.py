@@ -6,11 +6,12 @@ Which runs share a batch depends on the plan and the batch size only, never on t
 any --workers and any --scheduler give the same rows, bit for bit.
 """
 import concurrent.futures as cf
-from concurrent.futures.process import BrokenProcessPool
+import multiprocessing
 import os
 import signal
 import threading
 import time
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import closing
 from dataclasses import dataclass
 
@@ -104,8 +105,16 @@ def _quiet():
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+def _context():
+    """forkserver where there is one: workers forked from a clean server, not from a caller
+    that may hold threads (rclpy's, a test runner's) whose locks a fork would copy held."""
+    methods = multiprocessing.get_all_start_methods()
+    return multiprocessing.get_context('forkserver' if 'forkserver' in methods else 'spawn')
+
+
 def _local(work, workers):
-    pool = cf.ProcessPoolExecutor(max_workers=workers, initializer=_quiet)
+    pool = cf.ProcessPoolExecutor(max_workers=workers, initializer=_quiet,
+                                  mp_context=_context())
     try:
         futures = [pool.submit(run_unit, unit) for unit in work]
         for future in cf.as_completed(futures):
