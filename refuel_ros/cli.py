@@ -147,9 +147,16 @@ def cmd_sweep(args):
         raise RefuelError(f'--batch must be in [1, {BATCH_MAX}], got {args.batch}')
     if args.samples < 0:
         raise RefuelError(f'--samples must be >= 0, got {args.samples}')
+    if not args.out:
+        raise RefuelError('--out: give a directory for the sweep')
+    if args.scheduler is not None and not args.scheduler.strip():
+        raise RefuelError('--scheduler: give an address, e.g. tcp://10.0.0.5:8786')
+    if args.scheduler and args.workers is not None:
+        raise RefuelError('--workers is for local processes; with --scheduler the '
+                          'cluster\'s workers run the sweep')
+    logs = os.path.abspath(os.path.join(args.out, 'logs')) if args.logs else None
     settings = Settings(duration=args.duration, rate_hz=args.rate, step=args.step,
-                        rtol=args.rtol, loop=_loop(args), baseline=args.baseline,
-                        logs=str(os.path.join(args.out, 'logs')) if args.logs else None)
+                        rtol=args.rtol, loop=_loop(args), baseline=args.baseline, logs=logs)
     return sweep_command(load_scenario(args.scenario), args.out, args.set, args.vary,
                          args.samples, args.seed, settings, args.workers, args.scheduler,
                          args.batch)

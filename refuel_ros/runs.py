@@ -30,7 +30,7 @@ def check_run(duration, rate_hz, step, rtol):
     if not 0.0 < rate_hz or duration * rate_hz > SAMPLES_MAX:
         raise RefuelError(f'--rate {rate_hz:g} for {duration:g} s: need a positive rate and '
                           f'at most {SAMPLES_MAX} samples')
-    if step is not None and (not 0.0 < step or duration / step > STEPS_MAX):
+    if step is not None and (not 0.0 < step < math.inf or duration / step > STEPS_MAX):
         raise RefuelError(f'--step {step:g} for {duration:g} s: need a positive step and at '
                           f'most {STEPS_MAX:g} steps')
     if not RTOL_RANGE[0] <= rtol <= RTOL_RANGE[1]:

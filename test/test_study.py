@@ -224,6 +224,21 @@ def test_draws_that_make_no_spacecraft_are_rows_with_a_reason(tmp_path):
      'given twice'),
     (['--workers', '0'], '--workers'),
     (['--batch', '0'], '--batch'),
+    (['--samples', '2', '--vary', 'transfer.nonexistent=normal(1,0.1)'], 'no such key'),
+    (['--samples', '2', '--vary', '=normal(1,0.1)'], 'no such key'),
+    (['--seed', '-1', '--samples', '2', '--vary', 'transfer.rate=normal(1,0.1)'], '--seed'),
+    (['--samples', '2', '--vary', 'transfer.rate=uniform(-1e308,1e308)'], 'finite width'),
+    (['--samples', '50', '--vary', 'transfer.rate=normal(1e308,1e308)'], 'overflow'),
+    (['--set', 'tanks.00.fuel=100,150', '--samples', '2', '--vary',
+      'tanks.+0.fuel=uniform(200,250)'], 'given twice'),
+    ([f'--set=bodies.{i // 4}.{"mass" if i % 2 else "position.0"}=' + ','.join(
+        str(1000 + k) for k in range(10)) for i in range(2)] + [
+        f'--set=tanks.{i}.fuel=' + ','.join(str(10 + k) for k in range(10)) for i in range(2)]
+     + [f'--set=attitude.angular_velocity.{i}=' + ','.join(str(k * 1e-3) for k in range(10))
+        for i in range(3)], 'at most'),
+    (['--scheduler', ''], '--scheduler'),
+    (['--scheduler', 'tcp://127.0.0.1:9', '--workers', '2'], '--workers is for local'),
+    (['--step', 'inf'], '--step'),
 ])
 def test_bad_sweep_options_are_one_line(tmp_path, capsys, argv, expected):
     assert main(['sweep', 'centaur_10', '--out', str(tmp_path / 'x'), *argv]) == 2
@@ -345,3 +360,89 @@ def test_the_batch_error_norm_is_the_largest_run_norm_of_scipys_dop853():
     together = batch.BatchDOP853._estimate_error_norm(
         solver(runs), k.reshape(stages, -1), 0.1, scale.ravel())
     assert together == pytest.approx(max(alone), rel=1e-14)
+
+
+def test_each_run_is_checked_for_its_own_size_and_only_that_run_fails(tmp_path):
+    """Found by review: a batched run whose own duration (its transfer at 1e-7 kg/s, 1.6e8 s)
+    is too long to sample went unchecked and the batch ran out of memory."""
+    assert main(['sweep', 'oe_astro_nextsat', '--set', 'orbit=null', '--set',
+                 'environment=null', '--set', 'attitude.frame=eci', '--set',
+                 'transfer.rate=0.01,1e-7', '--out', str(tmp_path), '--workers', '1']) == 0
+    rows = _table(tmp_path / 'summary.csv')
+    assert rows[0]['status'] == 'ok' and 'at most 1000000 samples' in rows[1]['status']
+    assert rows[1]['transfer.rate'] == '1e-07'  # a YAML 1.2 float, as the scenario reads it
+
+
+def test_an_invalid_first_draw_fails_that_run_only(tmp_path):
+    seed = next(k for k in range(100) if np.random.default_rng(k).normal(0.0, 1000.0) < 0)
+    assert main(['sweep', 'centaur_10', '--out', str(tmp_path), '--set', 'orbit=null',
+                 '--set', 'environment=null', '--set', 'attitude.frame=eci',
+                 '--duration', '20', '--samples', '6', '--seed', str(seed), '--workers', '1',
+                 '--vary', 'bodies.1.mass=normal(0,1000)']) == 0
+    rows = _table(tmp_path / 'summary.csv')
+    assert rows[0]['status'].startswith('error') and len(rows) == 6
+
+
+def test_integer_keys_vary_by_whole_numbers(tmp_path):
+    assert main(['sweep', 'oe_astro_nextsat_gnc', '--out', str(tmp_path), '--samples', '3',
+                 '--vary', 'sensors.seed=uniform(1,100)', '--duration', '2',
+                 '--workers', '1']) == 0
+    rows = _table(tmp_path / 'summary.csv')
+    assert all(r['status'] == 'ok' and r['sensors.seed'].isdigit() for r in rows)
+
+
+def test_yaml_anchors_do_not_tie_two_keys_together(tmp_path):
+    text = open(load_scenario('centaur_10').source).read()
+    text = text.replace('shape: {type: cylinder, radius: 1.525, length: 12.68, axis: x}',
+                        'shape: &tube {type: cylinder, radius: 1.525, length: 12.68, axis: x}')
+    text = text.replace('shape: {type: cylinder, radius: 1.525, length: 10.0,  axis: x}',
+                        'shape: *tube')
+    path = tmp_path / 'anchored.yaml'
+    path.write_text(text)
+    base = load_scenario(str(path))
+    assert base.bodies[1].shape.length == 12.68
+    changed = spec.build(base, (('bodies.0.shape.radius', 3.0),))
+    assert changed.bodies[0].shape.radius == 3.0 and changed.bodies[1].shape.radius == 1.525
+
+
+def test_every_run_failing_is_an_error_and_a_table_without_rows_can_be_reused(
+        tmp_path, capsys):
+    argv = ['sweep', 'oe_astro_nextsat', '--controller', 'pd', '--rate', '3', '--duration',
+            '10', '--out', str(tmp_path), '--workers', '1']
+    assert main(argv) == 1
+    assert 'every run failed' in capsys.readouterr().err
+    (tmp_path / 'summary.csv').write_text('run,status\n')  # a sweep that failed at once
+    assert main(argv[:4] + ['--duration', '2', '--out', str(tmp_path), '--workers', '1']) == 0
+
+
+def test_logs_are_refused_where_logs_already_are(tmp_path, capsys):
+    (tmp_path / 'logs' / 'run_000000').mkdir(parents=True)
+    assert main(['sweep', 'trmm_100', '--duration', '2', '--out', str(tmp_path), '--logs',
+                 '--workers', '1']) == 2
+    assert 'already holds logs' in capsys.readouterr().err
+
+
+@pytest.mark.parametrize('how', ['SIGTERM', 'SIGKILL'])
+def test_a_terminated_sweep_leaves_no_worker_behind(tmp_path, how):
+    """SIGTERM (what timeout, systemd and SLURM send) stops the sweep as Ctrl-C does (exit
+    143, a valid table); SIGKILL of the sweep alone takes its workers with it (they die with
+    the forkserver, which leaves with the sweep)."""
+    out = tmp_path / 'sweep'
+    rates = ','.join(str(0.001 * (k + 1)) for k in range(40))
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'refuel_ros', 'sweep', 'oe_astro_nextsat', '--out', str(out),
+         '--set', f'transfer.rate={rates}', '--duration', '400', '--workers', '2'],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + BOUND_S
+    table = out / 'summary.csv'
+    while not (table.exists() and len(_table(table)) >= 1):
+        assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read()
+        time.sleep(0.05)  # polling the sweep's own output, not timing it
+    os.kill(proc.pid, getattr(signal, how))  # the sweep only, not its group
+    stdout, stderr = proc.communicate(timeout=BOUND_S)
+    assert _pgroup_gone(proc.pid)
+    rows = _table(table)
+    assert 1 <= len(rows) < 40 and all(r['status'] == 'ok' for r in rows)
+    if how == 'SIGTERM':
+        assert proc.returncode == 143 and 'interrupted (SIGTERM)' in stderr, stderr
+        assert 'Traceback' not in stdout + stderr

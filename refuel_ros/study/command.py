@@ -7,7 +7,7 @@ from ..dynamics import Simulator
 from ..errors import RefuelError, fold
 from ..progress import Progress
 from ..runs import check_run, default_duration
-from . import batch, sweep
+from . import batch, sweep, table
 from .execute import Settings
 from .spec import plan as make_plan
 
@@ -22,17 +22,19 @@ def sweep_command(scenario, out, sets=(), varies=(), samples=0, seed=0, settings
     """Run the sweep into directory out; returns the exit status (130 after a Ctrl-C)."""
     settings = settings or Settings()
     plan = make_plan(scenario, sets, varies, samples, seed)
-    first = plan.scenario(0)
-    duration = settings.duration if settings.duration is not None else default_duration(first)
+    nominal = plan.nominal()  # the --set values of run 0, no draw: always a valid scenario
+    duration = settings.duration if settings.duration is not None \
+        else default_duration(nominal)
     check_run(duration, settings.rate_hz, settings.step, settings.rtol)
-    reason = batch.unbatchable(Simulator(first), settings.loop, settings.step)
+    reason = batch.unbatchable(Simulator(nominal), settings.loop, settings.step)
     if reason:
         print(f'refuel: note: the runs go one at a time ({reason}): no batched integration',
               file=sys.stderr)
         settings = _replace(settings, batch=False)
     out = Path(out)
-    if (out / 'summary.csv').exists():
-        raise RefuelError(f'{out}: already holds a sweep (summary.csv); choose a new directory')
+    _check_out(out, settings)
+    if scheduler:
+        sweep.connect(scheduler).close()  # a bad address fails here, before OUT exists
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -48,6 +50,23 @@ def sweep_command(scenario, out, sets=(), varies=(), samples=0, seed=0, settings
     return _report(plan, outcome, out, wall)
 
 
+def _check_out(out, settings):
+    """OUT may be new, or hold a table without rows (a sweep that failed at once); never
+    another sweep's rows or logs."""
+    table_path = out / 'summary.csv'
+    if table_path.exists():
+        try:
+            rows = sum(1 for _ in open(table_path, encoding='utf-8')) - 1
+        except (OSError, UnicodeDecodeError):
+            rows = 1
+        if rows > 0:
+            raise RefuelError(f'{out}: already holds a sweep (summary.csv); choose a new '
+                              'directory')
+    logs = out / 'logs'
+    if settings.logs and logs.is_dir() and any(p.name != '.partial' for p in logs.iterdir()):
+        raise RefuelError(f'{logs}: already holds logs; choose a new directory')
+
+
 def _replace(settings, **changes):
     from dataclasses import replace
     return replace(settings, **changes)
@@ -58,7 +77,7 @@ def _header(plan, settings, batch_runs):
              f'- scenario: {fold(plan.base.description, 200)}',
              f'- runs: {len(plan.runs)}']
     for key, values in plan.sets:
-        lines.append(f'- set `{key}` = {", ".join(map(str, values))}')
+        lines.append(f'- set `{key}` = {", ".join(table.cell(v) for v in values)}')
     for vary in plan.varies:
         lines.append(f'- vary `{vary.key}` ~ {vary.text()}')
     if plan.varies:
@@ -82,22 +101,26 @@ def _header(plan, settings, batch_runs):
 
 def _report(plan, outcome, out, wall):
     results = sorted(outcome.results, key=lambda r: r.index)
-    failed = [r for r in results if r.status != 'ok']
+    failed = [r for r in results if not r.status.startswith('ok')]
     batched = sum(r.batched for r in results)
     print(f'{len(results)} of {len(plan.runs)} runs in {wall:.1f} s ({batched} batched, '
-          f'{len(results) - batched} one at a time, {len(failed)} failed)')
+          f'{len(results) - batched - len(failed)} one at a time, {len(failed)} failed)')
     if len(results) <= SHOWN_ROWS:
         _print_rows(plan, results)
     for r in failed[:5]:
         print(f'run {r.index}: {r.status}')
     print(f'table         {out / "summary.csv"}, {out / "summary.md"}')
     if outcome.interrupted:
-        print(f'refuel: interrupted: the {len(results)} finished runs are in the table',
-              file=sys.stderr)
-        return 130
+        print(f'refuel: interrupted ({outcome.interrupted}): the {len(results)} finished runs '
+              'are in the table', file=sys.stderr)
+        return 143 if outcome.interrupted == 'SIGTERM' else 130
     if outcome.problem:
         print(f'refuel: error: {outcome.problem}; the {len(results)} finished runs are in '
               'the table', file=sys.stderr)
+        return 1
+    if results and len(failed) == len(results):
+        print(f'refuel: error: every run failed (run {failed[0].index}: '
+              f'{fold(failed[0].status, 200)})', file=sys.stderr)
         return 1
     return 0
 
@@ -107,7 +130,7 @@ def _print_rows(plan, results):
     names = ['run', *plan.keys, *shown]
     print('  '.join(f'{n:>14s}' for n in names))
     for r in results:
-        cells = [str(r.index), *(_fmt(v) for _, v in plan.runs[r.index]),
+        cells = [str(r.index), *(_fmt(table.cell(v)) for _, v in plan.runs[r.index]),
                  *(_fmt(r.row.get(c, float('nan'))) for c in shown)]
         print('  '.join(f'{c:>14s}' for c in cells))
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..dynamics import Simulator
 from ..errors import RefuelError, fold
-from ..runs import default_duration, simulate
+from ..runs import check_run, default_duration, simulate
 from . import batch, metrics
 from .spec import build
 
@@ -52,6 +52,10 @@ class Result:
     batched: bool
 
 
+BATCH_BYTES = 256 * 2 ** 20  # states and outputs of one integration (about 700 B per sample)
+SAMPLE_BYTES = 700
+
+
 def run_unit(unit):
     """[Result] of every run of unit, in its order."""
     s = unit.settings
@@ -62,18 +66,37 @@ def run_unit(unit):
             pair = [scenario, build(unit.base, assignments, True, f'run {index}')] \
                 if s.baseline else [scenario]
             duration = s.duration if s.duration is not None else default_duration(scenario)
+            check_run(duration, s.rate_hz, s.step, s.rtol)  # each run its own size
             cases.append((index, pair, duration))
         except RefuelError as exc:
             results.append(Result(index, {}, _status(exc), False))
+    for group in _groups(cases, s):
+        results += _batch_or_single(group, s)
+    return sorted(results, key=lambda r: r.index)
+
+
+def _groups(cases, s):
+    """cases cut so that one integration's arrays stay within BATCH_BYTES."""
+    group, size = [], 0
+    for case in cases:
+        need = len(case[1]) * (case[2] * s.rate_hz + 2) * SAMPLE_BYTES
+        if group and size + need > BATCH_BYTES:
+            yield group
+            group, size = [], 0
+        group.append(case)
+        size += need
+    if group:
+        yield group
+
+
+def _batch_or_single(cases, s):
     sims = [Simulator(sc) for _, pair, _ in cases for sc in pair] if s.batch else []
     if len(sims) > 1 and all(batch.unbatchable(sim, s.loop, s.step) is None for sim in sims):
         try:
-            results += _batched(cases, sims, s)
-            return sorted(results, key=lambda r: r.index)
+            return _batched(cases, sims, s)
         except batch.BatchFailed:
             pass  # one at a time: each run then stops with its own message
-    results += [_single(index, pair, duration, s) for index, pair, duration in cases]
-    return sorted(results, key=lambda r: r.index)
+    return [_single(index, pair, duration, s) for index, pair, duration in cases]
 
 
 def _batched(cases, sims, s):
@@ -105,10 +128,14 @@ def _result(index, pair, runs, s, batched):
     efforts = [_effort(sim, run) if s.loop else None for sim, _, run in runs]
     baseline = runs[1][1] if len(runs) > 1 else None
     row = metrics.row(runs[0][1], baseline, efforts[0], efforts[1] if baseline else None)
+    status = 'ok'
     if s.logs:
-        for (sim, tr, run), scenario, tag in zip(runs, pair, ('', '_baseline')):
-            _write_log(Path(s.logs) / f'run_{index:06d}{tag}', sim, tr, run, scenario, s)
-    return Result(index, row, 'ok', batched)
+        try:
+            for (sim, tr, run), scenario, tag in zip(runs, pair, ('', '_baseline')):
+                _write_log(Path(s.logs) / f'run_{index:06d}{tag}', sim, tr, run, scenario, s)
+        except (RefuelError, OSError) as exc:
+            status = 'ok; no log: ' + fold(str(exc), STATUS_CHARS)
+    return Result(index, row, status, batched)
 
 
 def _effort(sim, run):
@@ -116,12 +143,24 @@ def _effort(sim, run):
 
 
 def _write_log(path, sim, tr, run, scenario, s):
+    """The run's log, written in LOGS/.partial/ and moved beside the others when complete
+    (the same name: rosbag2 names the MCAP file after its directory), so that a sweep stopped
+    meanwhile leaves no log that looks finished."""
+    import os
+    import shutil
+
     from ..log import write_trajectory
+    if os.path.lexists(path):
+        raise RefuelError(f'{path}: already exists')
+    partial = path.parent / '.partial' / path.name
+    shutil.rmtree(partial, ignore_errors=True)
+    partial.parent.mkdir(parents=True, exist_ok=True)
     integrator = f'RK4 dt={s.step}' if s.step else f'DOP853 rtol={s.rtol}'
-    write_trajectory(path, tr, scenario, events=sim.events,
+    write_trajectory(partial, tr, scenario, events=sim.events,
                      readings=run.readings if run is not None else (),
                      generator='refuel sweep', integrator=integrator, duration=float(tr.t[-1]),
                      rate=s.rate_hz, step=s.step, rtol=s.rtol, **s.loop)
+    os.rename(partial, path)
 
 
 def _status(exc):

@@ -12,6 +12,8 @@ import math
 import os
 from pathlib import Path
 
+import yaml
+
 
 def columns(keys, rows):
     """The header: run, the varied keys, every metric in first-seen order, status."""
@@ -27,8 +29,8 @@ def write(out, keys, results, values, header_lines):
     values[i]: the varied values of run i. Returns the two paths."""
     results = sorted(results, key=lambda r: r.index)
     names = columns(keys, [r.row for r in results])
-    table = [[str(r.index), *(_cell(v) for _, v in values[r.index]),
-              *(_cell(r.row.get(n, math.nan)) for n in names[1 + len(keys):-1]), r.status]
+    table = [[str(r.index), *(cell(v) for _, v in values[r.index]),
+              *(cell(r.row.get(n, math.nan)) for n in names[1 + len(keys):-1]), r.status]
              for r in results]
     text = io.StringIO()
     writer = csv.writer(text, lineterminator='\n')
@@ -41,10 +43,14 @@ def write(out, keys, results, values, header_lines):
     return csv_path, md_path
 
 
-def _cell(value):
+def cell(value):
+    """A number in full; a --set value as YAML reads it back (null, true, [1, 2])."""
     if isinstance(value, float):
         return '' if math.isnan(value) else repr(value)
-    return str(value)
+    if isinstance(value, (int, str)) and not isinstance(value, bool):
+        return str(value)
+    return yaml.safe_dump(value, default_flow_style=True, width=10 ** 6).strip() \
+        .removesuffix('...').strip()
 
 
 def _markdown(names, table, header_lines):
@@ -52,8 +58,13 @@ def _markdown(names, table, header_lines):
     lines.append('| ' + ' | '.join(names) + ' |')
     lines.append('|' + '|'.join('---' for _ in names) + '|')
     for cells in table:
-        lines.append('| ' + ' | '.join(_short(c).replace('|', '\\|') for c in cells) + ' |')
+        lines.append('| ' + ' | '.join(_md(_short(c)) for c in cells) + ' |')
     return '\n'.join(lines) + '\n'
+
+
+def _md(cell):
+    """A cell on one line of a Markdown table."""
+    return ' '.join(cell.split()).replace('|', '\\|')
 
 
 def _short(cell):
