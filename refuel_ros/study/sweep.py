@@ -6,6 +6,7 @@ Which runs share a batch depends on the plan and the batch size only, never on t
 any --workers and any --scheduler give the same rows, bit for bit.
 """
 import concurrent.futures as cf
+import logging
 import multiprocessing
 import os
 import signal
@@ -209,6 +210,8 @@ class _ClusterFailed(Exception):
 
 
 def _dask(work, address):
+    # the client logs a lost scheduler as a traceback; the sweep reports it in one line
+    logging.getLogger('distributed.client').setLevel(logging.CRITICAL)
     client = connect(address)
     try:
         window = IN_FLIGHT * max(1, len(client.scheduler_info().get('workers', {})))
@@ -223,8 +226,8 @@ def _dask(work, address):
             try:
                 yield future.result()
             except Exception as exc:  # the cluster's failure, not a run's (those are rows)
-                raise _ClusterFailed(f'the Dask cluster failed: {fold(repr(exc), 200)}; '
-                                     'the finished runs are in the table') from None
+                raise _ClusterFailed(f'the Dask cluster failed: {fold(repr(exc), 200)}'
+                                     ) from None
     finally:
         client.cancel([f for f in futures if not f.done()])
         client.close()
