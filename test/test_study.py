@@ -311,11 +311,8 @@ def _pgroup_gone(pgid):
     return True
 
 
-@pytest.mark.parametrize('signals', [1, 2])
-def test_ctrl_c_keeps_the_finished_rows_in_a_valid_table(tmp_path, signals):
-    """A terminal's Ctrl-C (SIGINT to the process group: the sweep and its workers) once the
-    table holds a finished row: exit 130, every worker gone, summary.csv and summary.md
-    complete for the runs that finished. Twice in a row ends the same way."""
+def _sweep_with_a_row(tmp_path):
+    """A 40-run sweep on 2 workers in a session of its own, once its table holds a row."""
     out = tmp_path / 'sweep'
     rates = ','.join(str(0.001 * (k + 1)) for k in range(40))
     proc = subprocess.Popen(
@@ -327,6 +324,15 @@ def test_ctrl_c_keeps_the_finished_rows_in_a_valid_table(tmp_path, signals):
     while not (table.exists() and len(_table(table)) >= 1):
         assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read()
         time.sleep(0.05)  # polling the sweep's own output, not timing it
+    return proc, table
+
+
+@pytest.mark.parametrize('signals', [1, 2])
+def test_ctrl_c_keeps_the_finished_rows_in_a_valid_table(tmp_path, signals):
+    """A terminal's Ctrl-C (SIGINT to the process group: the sweep and its workers) once the
+    table holds a finished row: exit 130, every worker gone, summary.csv and summary.md
+    complete for the runs that finished. Twice in a row ends the same way."""
+    proc, table = _sweep_with_a_row(tmp_path)
     for _ in range(signals):
         os.killpg(proc.pid, signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=BOUND_S)
@@ -336,7 +342,7 @@ def test_ctrl_c_keeps_the_finished_rows_in_a_valid_table(tmp_path, signals):
     rows = _table(table)
     assert 1 <= len(rows) < 40 and all(r['status'] == 'ok' for r in rows)
     assert all(float(r['transferred_kg']) > 0.0 for r in rows)
-    md = (out / 'summary.md').read_text().splitlines()
+    md = (table.parent / 'summary.md').read_text().splitlines()
     assert sum(line.startswith('| ') for line in md) == len(rows) + 1
 
 
@@ -427,17 +433,7 @@ def test_a_terminated_sweep_leaves_no_worker_behind(tmp_path, how):
     """SIGTERM (what timeout, systemd and SLURM send) stops the sweep as Ctrl-C does (exit
     143, a valid table); SIGKILL of the sweep alone takes its workers with it (they die with
     the forkserver, which leaves with the sweep)."""
-    out = tmp_path / 'sweep'
-    rates = ','.join(str(0.001 * (k + 1)) for k in range(40))
-    proc = subprocess.Popen(
-        [sys.executable, '-m', 'refuel_ros', 'sweep', 'oe_astro_nextsat', '--out', str(out),
-         '--set', f'transfer.rate={rates}', '--duration', '400', '--workers', '2'],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    deadline = time.monotonic() + BOUND_S
-    table = out / 'summary.csv'
-    while not (table.exists() and len(_table(table)) >= 1):
-        assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read()
-        time.sleep(0.05)  # polling the sweep's own output, not timing it
+    proc, table = _sweep_with_a_row(tmp_path)
     os.kill(proc.pid, getattr(signal, how))  # the sweep only, not its group
     stdout, stderr = proc.communicate(timeout=BOUND_S)
     assert _pgroup_gone(proc.pid)
