@@ -258,7 +258,8 @@ def render(figures, out_dir):
             ax.grid(True, alpha=0.3)
             if panel.ylim is not None:
                 ax.set_ylim(*panel.ylim)
-                ax.ticklabel_format(axis='y', useOffset=False)
+                if panel.yscale == 'linear':
+                    ax.ticklabel_format(axis='y', useOffset=False)
             if panel.note:
                 ax.text(0.01, 0.92, panel.note, transform=ax.transAxes, fontsize='small',
                         va='top', bbox={'facecolor': 'white', 'alpha': 0.8, 'pad': 2})

@@ -226,10 +226,14 @@ def case_figures(study, name, with_tr, without):
         if 'refuel/torque/' not in topic or source in ('total', 'control'):
             continue
         magnitude = np.linalg.norm(arrays.fields['torque'], axis=1)
-        if magnitude.max() > 0.0:
-            series.append(Series(source, arrays.t, np.maximum(magnitude, 1e-300)))
+        if magnitude.max() > 0.0:  # zero (SRP in eclipse, no flow) is left out of a log axis
+            series.append(Series(source, arrays.t, np.where(magnitude > 0.0, magnitude,
+                                                            np.nan)))
+    values = np.concatenate([s.y[np.isfinite(s.y)] for s in series])
+    top = values.max()
     study.figure(Figure(f'{name}_torques', f'{name}: |torque| about the moving COM, by source',
-                        [Panel('|τ| (N·m)', series, yscale='log')]))
+                        [Panel('|τ| (N·m)', series, yscale='log',
+                               ylim=(max(values.min(), 1e-12 * top) / 3.0, 3.0 * top))]))
 
 
 def _rates(arrays):
