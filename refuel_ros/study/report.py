@@ -466,21 +466,20 @@ def conclusion(changes):
             [f'higher in {", ".join(higher)}'] if higher else []) + (
             [f'within ±1 % in {", ".join(same)}'] if same else [])
         return '; '.join(parts) or 'not run', bool(lower)
-    damp, damp_lower = group('thesis', True)
-    back, back_lower = group('reversed', True)
-    hold, hold_lower = group('thesis', False)
-    hold_back, _ = group('reversed', False)
-    supported = [d for d, yes in (('the thesis\'s direction', damp_lower),
-                                  ('the reversed one', back_lower)) if yes]
-    answer = (f'It supports the thesis for the free motion with {" and ".join(supported)}.'
-              if supported else 'It does not support the thesis in these cases.')
-    hold_text = (' Holding attitude in orbit, the transfer lowers the effort too.'
-                 if hold_lower else ' Holding attitude in orbit, the transfer does not lower '
-                 'the effort.')
-    return (f'**Does the data support the thesis?** Rate damping of the free motion: the '
-            f'effort is {damp} with the thesis\'s flow, {back} reversed. Attitude hold in '
-            f'orbit: {hold} with the thesis\'s flow, {hold_back} reversed. {answer}'
-            + hold_text)
+    text = ['**Does the data support the thesis?**']
+    answers = []
+    for free, what in ((True, 'rate damping of the free motion'),
+                       (False, 'attitude hold in orbit')):
+        forward, forward_lower = group('thesis', free)
+        back, back_lower = group('reversed', free)
+        text.append(f'{what[0].upper()}{what[1:]}: the effort is {forward} with the '
+                    f'thesis\'s flow; {back} reversed.')
+        where = [d for d, yes in (('the thesis\'s flow', forward_lower),
+                                  ('the reversed flow', back_lower)) if yes]
+        answers.append(f'for {what} with {" and ".join(where)}, in the cases named lower'
+                       if where else f'not for {what}')
+    text.append(f'The transfer lowers the effort {answers[0]}; {answers[1]}.')
+    return ' '.join(text)
 
 
 def main(argv=None):
