@@ -1,6 +1,7 @@
 """``refuel sweep``: plan, run and report a sweep (cli.py parses the arguments into this)."""
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from ..dynamics import Simulator
@@ -30,7 +31,7 @@ def sweep_command(scenario, out, sets=(), varies=(), samples=0, seed=0, settings
     if reason:
         print(f'refuel: note: the runs go one at a time ({reason}): no batched integration',
               file=sys.stderr)
-        settings = _replace(settings, batch=False)
+        settings = replace(settings, batch=False)
     out = Path(out)
     _check_out(out, settings)
     if scheduler:
@@ -65,11 +66,6 @@ def _check_out(out, settings):
     logs = out / 'logs'
     if settings.logs and logs.is_dir() and any(p.name != '.partial' for p in logs.iterdir()):
         raise RefuelError(f'{logs}: already holds logs; choose a new directory')
-
-
-def _replace(settings, **changes):
-    from dataclasses import replace
-    return replace(settings, **changes)
 
 
 def _header(plan, settings, batch_runs):

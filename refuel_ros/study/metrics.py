@@ -33,7 +33,7 @@ def row(tr, baseline=None, effort=None, baseline_effort=None):
     for source, torque in tr.torques.items():
         magnitude = np.linalg.norm(torque, axis=1)
         out[f'torque_{source}_peak_nm'] = float(magnitude.max())
-        out[f'torque_{source}_rms_nm'] = _rms(t, magnitude)
+        out[f'torque_{source}_rms_nm'] = rms(t, magnitude)
     if baseline is not None:
         angle = attitude_angle(tr.quaternion, baseline.quaternion)
         out['attitude_dev_max_rad'] = float(angle.max())
@@ -58,7 +58,7 @@ def attitude_angle(qa, qb):
     return 2.0 * np.arctan2(np.linalg.norm(vector, axis=1), np.abs(scalar))
 
 
-def _rms(t, values):
+def rms(t, values):
     """sqrt(∫ v² dt / T) by the trapezoid rule (the value itself for a single sample)."""
     span = t[-1] - t[0]
     if span <= 0.0:

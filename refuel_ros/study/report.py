@@ -28,7 +28,7 @@ from ..scenario import load_scenario
 from .cases import MISSION_CASES, torque_free, variant
 from .command import sweep_command
 from .execute import Settings
-from .metrics import attitude_angle
+from .metrics import attitude_angle, rms
 
 TITLES = {'oe_astro_nextsat': 'Orbital Express: ASTRO refuels NextSat',
           'trmm_100': 'TRMM refuelled to 100 %', 'trmm_85': 'TRMM refuelled to 85 %',
@@ -254,9 +254,7 @@ def baseline_values(arrays):
     for topic, torque in arrays.items():
         if 'refuel/torque/' in topic:
             magnitude = np.linalg.norm(torque.fields['torque'], axis=1)
-            span = torque.t[-1] - torque.t[0]
-            out[f'torque_{topic.rsplit("/", 1)[-1]}_rms_nm'] = float(
-                np.sqrt(np.trapezoid(magnitude ** 2, torque.t) / span)) if span > 0 else 0.0
+            out[f'torque_{topic.rsplit("/", 1)[-1]}_rms_nm'] = rms(torque.t, magnitude)
     return out
 
 
