@@ -54,6 +54,7 @@ def test_sweep_runs_each_value_and_writes_a_log_per_run(tmp_path, capsys):
     assert all(float(r['transferred_kg']) == 14.5 for r in rows)
     assert {'torque_gravity_gradient_peak_nm', 'torque_drag_rms_nm'} <= set(rows[0])
     assert (tmp_path / 'logs' / 'run_000001' / 'metadata.yaml').is_file()
+    assert not (tmp_path / 'logs' / '.partial').exists()  # staging gone once all finished
 
 
 def test_sweep_rejects_unknown_keys(tmp_path, capsys):

@@ -1,4 +1,5 @@
 """``refuel sweep``: plan, run and report a sweep (cli.py parses the arguments into this)."""
+import os
 import sys
 import time
 from dataclasses import replace
@@ -47,6 +48,11 @@ def sweep_command(scenario, out, sets=(), varies=(), samples=0, seed=0, settings
     start = time.monotonic()
     outcome = sweep.run(plan, settings, out, workers, scheduler, progress, header, batch_runs)
     progress.close()
+    if settings.logs:  # the staging directory goes once every log in it was finished
+        try:
+            os.rmdir(Path(settings.logs) / '.partial')
+        except OSError:
+            pass  # absent, or it holds logs a stop cut short
     wall = time.monotonic() - start
     return _report(plan, outcome, out, wall)
 
