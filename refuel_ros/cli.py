@@ -260,9 +260,8 @@ def cmd_replay(args):
 
 
 def cmd_repair(args):
-    from .log.repair import repair
-    kept = repair(args.log)
-    print(f'{args.log}: rebuilt with {kept} messages (the damaged file is kept as *.broken)')
+    from .log.repair import describe, repair
+    print(describe(repair(args.log), args.log))
     return 0
 
 

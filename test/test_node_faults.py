@@ -64,7 +64,7 @@ def test_a_full_disk_ends_the_recording_not_the_run(ros_domain, tmp_path):
     assert len(errors) == 1 and 'recording stopped, simulation goes on' in errors[0], out
     assert 'File too large' in errors[0] and 'refuel log repair' in errors[0]
     assert 'duration 150 s reached' in out and 'Traceback' not in out
-    kept = repair(log)
+    kept = repair(log).messages
     bag = BagReader(log)
     steps = bag.counts['/clock']
     assert kept > 1000 and 0 < steps < 15001  # cut short, not the whole run
@@ -95,7 +95,7 @@ def test_a_full_disk_in_refuel_simulate_is_one_line(tmp_path):
                          preexec_fn=small_disk)
     assert cli.returncode == 2 and cli.stderr.count('\n') == 1, cli.stderr
     assert 'writing failed: File too large' in cli.stderr and 'Traceback' not in cli.stderr
-    assert repair(out) > 0
+    assert repair(out).messages > 0
 
 
 @pytest.mark.parametrize('trial', range(3))
@@ -129,6 +129,54 @@ def test_ctrl_c_twice_during_finalising_still_finishes_the_log(ros_domain, tmp_p
     assert proc.returncode in (0, 130), out  # 0: it had finished before the second landed
     assert 'Traceback' not in out
     _assert_complete(log)
+
+
+def test_a_failure_while_finalising_is_an_error_and_exit_1(ros_domain, tmp_path):
+    """The issue's second reproduction: the .mcap is complete but metadata.yaml cannot be
+    written (a directory in the way of its temporary file stands in for the full disk: the
+    same open() fails). The node says so at ERROR, naming metadata.yaml, and exits 1; no
+    empty metadata.yaml is left, and refuel log repair writes it."""
+    log = tmp_path / 'rec'
+    proc = _start(ros_domain, '-p', 'real_time_factor:=0.0', '-p', f'record:={log}',
+                  '-p', 'name_check_s:=0.0', '-p', 'status_period_s:=0.2')
+    _wait_for_line(proc, 'moved')
+    _wait_for_line(proc, 'moved')
+    (log / '.metadata.yaml.tmp').mkdir()
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 1, out
+    errors = [line for line in out.splitlines() if '[ERROR]' in line]
+    assert len(errors) == 1 and f'{log / "metadata.yaml"}: writing failed' in errors[0], out
+    assert 'rec_0.mcap is complete' in errors[0] and 'Traceback' not in out
+    assert not (log / 'metadata.yaml').exists()
+    (log / '.metadata.yaml.tmp').rmdir()
+    assert repair(log).action == 'metadata'
+    _assert_complete(log)
+
+
+def test_a_failure_while_the_recorder_finalises_is_an_error_and_exit_1(ros_domain, tmp_path):
+    log = tmp_path / 'rec'
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_domain), PYTHONUNBUFFERED='1')
+    sim = _start(ros_domain, '-p', 'real_time_factor:=0.0', '-p', 'name_check_s:=0.0',
+                 '-p', 'status_period_s:=0.0')
+    recorder = subprocess.Popen(
+        [os.path.join(os.path.dirname(sys.executable), 'recorder_node'), '--ros-args',
+         '-p', f'output:={log}', '-p', 'discovery_period_s:=0.1', '-p', 'status_period_s:=0.2'],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        _wait_for_line(recorder, 'recording /refuel/attitude')
+        (log / '.metadata.yaml.tmp').mkdir()
+        recorder.send_signal(signal.SIGINT)
+        out, _ = recorder.communicate(timeout=60)
+    finally:
+        sim.send_signal(signal.SIGINT)
+        sim.communicate(timeout=30)
+    assert recorder.returncode == 1, out
+    errors = [line for line in out.splitlines() if '[ERROR]' in line]
+    assert len(errors) == 1 and 'metadata.yaml: writing failed' in errors[0], out
+    assert 'Traceback' not in out
+    (log / '.metadata.yaml.tmp').rmdir()
+    assert repair(log).action == 'metadata' and '/refuel/attitude' in BagReader(log).topics
 
 
 def _assert_complete(log):
@@ -173,7 +221,7 @@ def test_a_full_disk_stops_recorder_node_with_one_line(ros_domain, tmp_path):
     fatal = [line for line in out.splitlines() if '[FATAL]' in line]
     assert len(fatal) == 1 and 'writing failed: File too large' in fatal[0], out
     assert 'finalised' not in out and 'Traceback' not in out
-    assert repair(log) > 0
+    assert repair(log).messages > 0
 
 
 def _loading_rcl(pid):

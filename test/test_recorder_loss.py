@@ -1,8 +1,10 @@
 """recorder_node at sim_node's flat-out rate on a loaded machine (a CPU hog runs beside it).
 
 Losses are counted twice, independently: from the log, against the stamps a free-running
-sim_node publishes (every step once, k * 10 ms), and from the middleware's message-lost events
-the recorder counts (as rosbag2's recorder does). The two must agree topic by topic.
+sim_node publishes (every step once, k * 10 ms), and by the recorder, from the gaps in each
+publisher's sequence numbers (ros/sequence.py; the middleware's message-lost events, which
+rosbag2's recorder counts, missed 20 % of them on a loaded machine). The two must agree
+topic by topic.
 
 * Loaded: with sim_node's default state history (depth 1000) the reliable state topics lose
   nothing; /clock, best effort with depth 1 by ROS convention, loses only what is counted.
@@ -73,8 +75,8 @@ def _wait_settled(executor, seen):
 
 @pytest.mark.parametrize('depth, freeze_s', [(1000, 0.0), (10, 0.1)],
                          ids=['loaded', 'loaded_and_starved'])
-def test_losses_in_the_log_equal_the_middleware_events(ros_context, ros_domain, tmp_path,
-                                                       depth, freeze_s):
+def test_losses_in_the_log_equal_the_recorders_count(ros_context, ros_domain, tmp_path,
+                                                     depth, freeze_s):
     data = yaml.safe_load(open(load_scenario('oe_astro_nextsat').source))
     data['environment'] = {}  # torque-free: the node's fastest case
     scenario = tmp_path / 'free.yaml'
@@ -163,9 +165,10 @@ def _compare(live, lossless):
         first, last = min(got), max(got)
         assert last - first >= 0.9 * STEPS * STEP_NS, topic  # most of the run was recorded
         missing = [t for t in range(first, last + 1, STEP_NS) if t not in got]
-        events = int(custom[f'messages_lost {topic}'])
-        print(f'{topic}: {len(missing)} missing in the log, {events} lost by '
+        counted = int(custom[f'messages_lost {topic}'])
+        events = int(custom[f'messages_lost_events {topic}'])
+        print(f'{topic}: {len(missing)} missing in the log, {counted} counted, {events} by '
               f'the events, of {len(got) + len(missing)}')  # shown with pytest -s
-        assert len(missing) == events, (topic, len(missing), events)
+        assert len(missing) == counted, (topic, len(missing), counted)
         if lossless and topic != '/clock':
-            assert events == 0, topic
+            assert counted == 0, topic

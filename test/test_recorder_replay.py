@@ -135,7 +135,7 @@ def test_sigkilled_recorder_log_is_repaired(ros_domain, tmp_path):
         sim.wait(timeout=30)
     with pytest.raises(RefuelError, match='not a complete MCAP file'):
         BagReader(log)
-    kept = repair(log)
+    kept = repair(log).messages
     bag = BagReader(log)
     assert kept == sum(bag.counts.values()) > 1000
     assert (log / 'killed_0.mcap.broken').is_file()

@@ -12,6 +12,7 @@ the same fields in ``rosbag2_bagfile_information``.
 Timestamps: log_time = publish_time = the message's sim time in ns (DESIGN.md §4).
 """
 import json
+import os
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -42,6 +43,55 @@ def qos_profile(reliable=True, transient_local=False, depth=10):
 
 
 _QOS_YAML = {}  # JSON of a profile list -> its YAML
+QOS_YAML_MAX = 64 << 10  # characters of offered_qos_profiles read (a real one is < 2 KiB)
+
+
+class _NoAliasLoader(yaml.SafeLoader):
+    """A safe loader that refuses aliases: with them, a few hundred bytes expand into
+    gigabytes (the billion-laughs file)."""
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.events.AliasEvent):
+            raise yaml.YAMLError('aliases are not taken here')
+        return super().compose_node(parent, index)
+
+
+def load_yaml(text, limit=QOS_YAML_MAX):
+    """YAML found in a log (metadata, QoS), or None when it is not YAML a log may hold: over
+    limit characters, malformed, or with aliases. Reading a log never trusts its bytes."""
+    if not isinstance(text, str) or len(text) > limit:
+        return None
+    try:
+        return yaml.load(text, Loader=_NoAliasLoader)  # noqa: S506 - a SafeLoader
+    except (yaml.YAMLError, ValueError, RecursionError):
+        return None
+
+
+def parse_qos(text):
+    """offered_qos_profiles as a list of dicts ([] when empty), or None when it is not one."""
+    if text == '':
+        return []
+    value = load_yaml(text)
+    return value if isinstance(value, list) else None
+
+
+def write_metadata_yaml(directory, info):
+    """metadata.yaml of a log directory, written whole or not at all (a temporary file,
+    then a rename): a full disk leaves the previous file, or none, never a truncated one."""
+    path = Path(directory) / 'metadata.yaml'
+    tmp = path.with_name('.metadata.yaml.tmp')
+    try:
+        with open(tmp, 'w', encoding='utf-8') as f:
+            yaml.safe_dump({'rosbag2_bagfile_information': info}, f, sort_keys=False)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except OSError as exc:
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
+        raise LogWriteError(f'{path}: writing failed: {exc.strerror or exc}') from None
 
 
 def _qos_yaml(qos):
@@ -56,9 +106,15 @@ def _qos_yaml(qos):
 class BagWriter:
     """Write a rosbag2 MCAP directory. Use as a context manager, or call close()."""
 
-    def __init__(self, path, run_metadata=None, chunk_size=1 << 20, file_name=None):
+    def __init__(self, path, run_metadata=None, chunk_size=1 << 20, file_name=None,
+                 data_path=None):
+        """file_name: the .mcap file's name in an existing directory path (by default path is
+        created, and the file is NAME_0.mcap); data_path: where its bytes go meanwhile, when
+        not there (log repair writes beside the file it replaces)."""
         self.path = Path(path)
         self.file_name = file_name or f'{self.path.name}_0.mcap'
+        self.data_path = Path(data_path) if data_path else self.path / self.file_name
+        self._staged = data_path is not None
         self.failed = None  # the error that stopped writing, if one did
         try:
             if file_name is None:
@@ -66,7 +122,7 @@ class BagWriter:
                     raise RefuelError(f'{self.path}: already exists; choose a new log '
                                       'directory')
                 self.path.mkdir(parents=True)
-            self._file = open(self.path / self.file_name, 'wb')
+            self._file = open(self.data_path, 'xb' if data_path else 'wb')
         except OSError as exc:
             raise RefuelError(f'{self.path}: cannot create a log here: '
                               f'{exc.strerror or exc}') from None
@@ -89,20 +145,37 @@ class BagWriter:
         """Register a topic (absolute name) of msgtype; qos is a list of qos_profile() dicts."""
         if name in self._topics:
             return
-        if msgtype not in self._schemas:
-            text = schema if schema is not None else types.schema_text(msgtype)
-            with self._io():
-                self._schemas[msgtype] = self._mcap.register_schema(
-                    msgtype, 'ros2msg', text.encode())
         qos = qos if qos is not None else [qos_profile()]
         type_hash = type_hash or types.type_hash(msgtype)
+        text = schema if schema is not None else types.schema_text(msgtype)
+        self._add_channel(name, msgtype, ('ros2msg', text.encode()), 'cdr',
+                          {'offered_qos_profiles': _qos_yaml(qos), 'topic_type_hash': type_hash},
+                          qos)
+
+    def copy_channel(self, channel, schema):
+        """Register a topic as another MCAP file holds it: mcap Channel and Schema records
+        (schema None for a channel without one), encodings and channel metadata as they are."""
+        if channel.topic in self._topics:
+            return
+        metadata = dict(channel.metadata)
+        qos = parse_qos(metadata.get('offered_qos_profiles', '')) or []
+        self._add_channel(channel.topic, schema.name if schema else '',
+                          (schema.encoding, schema.data) if schema else None,
+                          channel.message_encoding, metadata, qos)
+
+    def _add_channel(self, name, msgtype, schema, message_encoding, metadata, qos):
+        if schema is not None and (msgtype, schema) not in self._schemas:
+            with self._io():
+                self._schemas[msgtype, schema] = self._mcap.register_schema(
+                    msgtype, schema[0], schema[1])
         with self._io():
             channel = self._mcap.register_channel(
-                topic=name, message_encoding='cdr', schema_id=self._schemas[msgtype],
-                metadata={'offered_qos_profiles': _qos_yaml(qos),
-                          'topic_type_hash': type_hash})
+                topic=name, message_encoding=message_encoding,
+                schema_id=0 if schema is None else self._schemas[msgtype, schema],
+                metadata=metadata)
+        type_hash = metadata.get('topic_type_hash', '')
         self._topics[name] = {'channel': channel, 'type': msgtype, 'qos': qos,
-                              'hash': type_hash, 'count': 0}
+                              'hash': type_hash, 'encoding': message_encoding, 'count': 0}
 
     def write(self, name, t_ns, data, sequence=0, publish_ns=None):
         """Append CDR bytes of a registered topic at log time t_ns (publish time publish_ns,
@@ -144,17 +217,36 @@ class BagWriter:
         with self._io():
             self._mcap.flush()
 
-    def close(self):
-        """Finish the MCAP file (summary, statistics) and write metadata.yaml."""
+    def close(self, metadata_yaml=True):
+        """Finish the MCAP file (summary, statistics), push it to the disk and write
+        metadata.yaml (not with metadata_yaml=False: the caller writes bag_info()). An error
+        names the file it hit: the .mcap may be complete when only metadata.yaml failed."""
         if self._file.closed:
             return
         info = self._bag_metadata()
         with self._io():
             self._add_rosbag2_record(info)
             self._mcap.finish()
+            if self._staged:  # about to replace a file: on the disk before the swap
+                self._file.flush()
+                os.fsync(self._file.fileno())
             self._file.close()
-            with open(self.path / 'metadata.yaml', 'w', encoding='utf-8') as f:
-                yaml.safe_dump({'rosbag2_bagfile_information': info}, f, sort_keys=False)
+        if metadata_yaml:
+            try:
+                write_metadata_yaml(self.path, info)
+            except LogWriteError as exc:
+                self.failed = (f'{exc}; {self.data_path} is complete (refuel log repair '
+                               f'{self.path} writes metadata.yaml again)')
+                raise LogWriteError(self.failed) from None
+
+    def abandon(self):
+        """Stop writing and close the file as it is (the caller removes it)."""
+        if not self._file.closed:
+            self._file.close()
+
+    def bag_info(self):
+        """The BagMetadata fields of what was written (metadata.yaml's content)."""
+        return self._bag_metadata()
 
     def _add_rosbag2_record(self, info):
         self._mcap.add_metadata(ROSBAG2_RECORD, {
@@ -169,7 +261,7 @@ class BagWriter:
         try:
             yield
         except OSError as exc:
-            self.failed = (f'{self.path / self.file_name}: writing failed: '
+            self.failed = (f'{self.data_path}: writing failed: '
                            f'{exc.strerror or exc}; the log ends there (refuel log repair '
                            f'{self.path} recovers what is on disk)')
             try:
@@ -198,7 +290,7 @@ class BagWriter:
             'message_count': count,
             'topics_with_message_count': [
                 {'topic_metadata': {'name': name, 'type': t['type'],
-                                    'serialization_format': 'cdr',
+                                    'serialization_format': t['encoding'],
                                     'offered_qos_profiles': t['qos'],
                                     'type_description_hash': t['hash']},
                  'message_count': t['count']}
@@ -244,7 +336,7 @@ class BagReader:
             raise RefuelError(f'{self.mcap_path}: MCAP file has no summary section')
         self.topics = {c.topic: summary.schemas[c.schema_id].name
                        for c in summary.channels.values()}
-        self.offered_qos = {c.topic: yaml.safe_load(c.metadata.get('offered_qos_profiles', ''))
+        self.offered_qos = {c.topic: parse_qos(c.metadata.get('offered_qos_profiles', ''))
                             or [] for c in summary.channels.values()}
         per_channel = summary.statistics.channel_message_counts
         self.counts = {c.topic: per_channel.get(cid, 0) for cid, c in summary.channels.items()}

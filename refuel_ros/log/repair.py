@@ -1,61 +1,300 @@
-"""``refuel log repair LOG``: rebuild a log whose writer died before finishing (SIGKILL, power).
+"""``refuel log repair LOG``: rebuild a log whose writer died before finishing (SIGKILL, power,
+a full disk).
 
 An unfinished MCAP file has no summary or footer, so indexed readers (rosbags, ros2 bag)
-refuse it. Its complete chunks are still readable in order: this streams every record up to
-the first damaged one and writes a complete file with the same schemas, channels (QoS, type
-hashes), messages and metadata records, then metadata.yaml. The damaged file is kept beside it
-as ``*.mcap.broken``.
+refuse it. Its complete chunks are still readable in order: a repair streams every record up
+to the first damaged one into a new complete file with the same schemas, channels (encodings,
+QoS, type hashes), messages (log and publish times, sequence numbers) and metadata records,
+then writes metadata.yaml.
+
+A repair never removes or overwrites a copy that holds data. The new file is written beside
+the old one under a temporary name, pushed to the disk and read back whole; only then does it
+take the log's file name, and the old file is kept as ``NAME.mcap.broken`` (``.broken.1``, ...
+when that name is taken: a name is never reused). Until the swap, a failure (a full disk, a
+crash, Ctrl-C) leaves every file as it was. A repair run again reads the old file and every
+kept copy and rebuilds from the one that holds the most messages. A log whose .mcap is
+complete is left alone; if only its metadata.yaml is missing or damaged, that is written again.
+
+Memory is bounded by one chunk (log/stream.py) whatever the log's length: the file is read
+twice, once to count what is readable and once to copy it.
 """
+import itertools
+import os
+from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
 from mcap.records import Channel, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
 
-from ..errors import RefuelError
-from .bag import RUN_METADATA, BagWriter
+from ..errors import LogWriteError, RefuelError
+from .bag import ROSBAG2_RECORD, RUN_METADATA, BagWriter, load_yaml, write_metadata_yaml
+from .stream import DamagedLog, records
+
+BROKEN = '.broken'
+_TEMP = '.repair-'  # .NAME.mcap.repair-PID.tmp
+_YAML_MAX = 1 << 20  # characters of metadata YAML read
+_WRITTEN_BY_WRITER = (ROSBAG2_RECORD, RUN_METADATA)  # BagWriter writes its own
 
 
-def _salvage(path):
-    """(schemas, channels, messages, metadata) readable from a possibly truncated file."""
-    schemas, channels, messages, metadata = {}, {}, [], {}
-    with open(path, 'rb') as f:
-        try:
-            for record in StreamReader(f, skip_magic=False).records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    channels[record.id] = record
-                elif isinstance(record, Message):
-                    messages.append(record)
-                elif isinstance(record, Metadata):
-                    metadata[record.name] = dict(record.metadata)
-        except Exception:  # noqa: BLE001 - any decoding error marks the end of good data
-            pass
-    return schemas, channels, messages, metadata
+@dataclass
+class Repaired:
+    """What a repair did: 'rebuilt', 'metadata' (metadata.yaml written again) or 'complete'
+    (nothing to do); messages in the log now; the copy read; the old file's new name."""
+    action: str
+    messages: int
+    source: Path
+    kept_as: Path = None
+
+
+@dataclass
+class _Scan:
+    """What a pass over one file found readable, and where reading stopped."""
+    path: Path
+    messages: int = 0
+    channels: int = 0
+    complete: bool = False
+    stop: str = ''
 
 
 def repair(log):
-    """Rebuild the log directory log in place; returns the number of messages kept."""
+    """Repair the log directory log (see the module's text); returns a Repaired."""
     log = Path(log)
-    files = sorted(log.glob('*.mcap')) if log.is_dir() else []
-    if not files:
-        raise RefuelError(f'{log}: no .mcap file to repair (give the log directory)')
-    broken = files[0].with_suffix('.mcap.broken')
-    files[0].rename(broken)
-    schemas, channels, messages, metadata = _salvage(broken)
-    if not channels:
-        broken.rename(files[0])
-        raise RefuelError(f'{files[0]}: nothing readable to recover')
-    writer = BagWriter(log, metadata.get(RUN_METADATA), file_name=files[0].name)
-    for channel in channels.values():
-        qos = yaml.safe_load(channel.metadata.get('offered_qos_profiles', '[]')) or None
-        schema = schemas[channel.schema_id]
-        writer.add_topic(channel.topic, schema.name, qos=qos,
-                         type_hash=channel.metadata.get('topic_type_hash'),
-                         schema=schema.data.decode())
-    for message in messages:
-        writer.write(channels[message.channel_id].topic, message.log_time, message.data,
-                     message.sequence)
-    writer.close()
-    return len(messages)
+    target = _target(log)
+    _remove_temporaries(log, target)
+    if target.is_file() and not target.is_symlink():
+        found = _scan(target)
+        if found.complete:
+            return _complete(log, target, found)
+    copies = _copies(target)
+    if not copies:
+        raise RefuelError(f'{target}: no such file to repair')
+    scans = [_scan(path) for path in copies]
+    best = max(scans, key=lambda s: (s.channels > 0, s.messages))  # first of equals: oldest
+    if best.channels == 0:
+        raise RefuelError(f'{best.path}: nothing readable to recover '
+                          f'({best.stop or "no channels"}); nothing was changed')
+    temp = log / f'.{target.name}{_TEMP}{os.getpid()}.tmp'
+    try:
+        writer = _rewrite(best.path, best.messages, log, target.name, temp)
+        _verify(temp, best.messages)
+    except BaseException:  # a full disk, a bad file, Ctrl-C: the copies stay as they were
+        temp.unlink(missing_ok=True)
+        raise
+    kept_as = _swap(temp, target)
+    _write_yaml(log, writer.bag_info(), _old_custom_data(log))
+    return Repaired('rebuilt', best.messages, best.path, kept_as)
+
+
+def describe(result, log):
+    """One line for the user: what was done and where the old file is."""
+    if result.action == 'complete':
+        return f'{log}: complete ({result.messages} messages); nothing to repair'
+    if result.action == 'metadata':
+        return (f'{log}: the .mcap is complete ({result.messages} messages); '
+                'metadata.yaml written again')
+    kept = f'; the damaged file is kept as {result.kept_as.name}' if result.kept_as else ''
+    source = '' if result.source.suffix == '.mcap' else f' from {result.source.name}'
+    return f'{log}: rebuilt with {result.messages} messages{source}{kept}'
+
+
+# ------------------------------------------------------------------------------ which file
+
+def _target(log):
+    """The .mcap file that the repaired log will hold."""
+    if not log.is_dir():
+        raise RefuelError(f'{log}: not a log directory (give the directory that holds '
+                          'the .mcap file)')
+    files = sorted(p for p in log.glob('*.mcap') if not p.name.startswith('.'))
+    if files:
+        return files[0]
+    kept = sorted(log.glob(f'*.mcap{BROKEN}*'))
+    if kept:
+        return log / kept[0].name[:kept[0].name.index(BROKEN)]
+    raise RefuelError(f'{log}: no .mcap file to repair (give the log directory)')
+
+
+def _copies(target):
+    """The kept copies (oldest first), then the file itself: the candidates to rebuild from."""
+    kept = [p for p in target.parent.glob(f'{target.name}{BROKEN}*') if _kept_index(p, target)
+            is not None]
+    kept.sort(key=lambda p: _kept_index(p, target))
+    return [p for p in kept + [target] if p.is_file() and not p.is_symlink()]
+
+
+def _kept_index(path, target):
+    suffix = path.name[len(target.name) + len(BROKEN):]
+    if suffix == '':
+        return 0
+    return int(suffix[1:]) if suffix[:1] == '.' and suffix[1:].isdigit() else None
+
+
+def _remove_temporaries(log, target):
+    """Files a killed repair left: never the only copy (the swap is the last step)."""
+    for path in log.glob(f'.{target.name}{_TEMP}*.tmp'):
+        path.unlink(missing_ok=True)
+
+
+# ------------------------------------------------------------------------------ reading
+
+def _scan(path):
+    """Count what is readable in path, without holding it."""
+    found = _Scan(path)
+    channels = set()
+    with open(path, 'rb') as f:
+        try:
+            for record in records(f):
+                if isinstance(record, Channel):
+                    channels.add(record.id)
+                elif isinstance(record, Message):
+                    if record.channel_id not in channels:
+                        raise DamagedLog(f'a message on channel {record.channel_id}, '
+                                         'which was never defined')
+                    found.messages += 1
+            found.complete = True
+        except DamagedLog as exc:
+            found.stop = str(exc)
+    found.channels = len(channels)
+    return found
+
+
+def _good_records(path, messages):
+    """The file's records up to its messages-th message and what follows it in the
+    same readable stretch (channels, schemas, metadata)."""
+    seen = 0
+    with open(path, 'rb') as f:
+        try:
+            for record in records(f):
+                if isinstance(record, Message):
+                    if seen == messages:
+                        return
+                    seen += 1
+                yield record
+        except DamagedLog:
+            return
+
+
+# ------------------------------------------------------------------------------ writing
+
+def _rewrite(source, messages, log, name, temp):
+    """Copy source's first `messages` messages into temp, as a complete file."""
+    run = next((dict(r.metadata) for r in _good_records(source, 0)
+                if isinstance(r, Metadata) and r.name == RUN_METADATA), None)
+    writer = BagWriter(log, run, file_name=name, data_path=temp)
+    try:
+        _copy(writer, _good_records(source, messages))
+        writer.close(metadata_yaml=False)
+    except BaseException:
+        writer.abandon()
+        raise
+    return writer
+
+
+def _copy(writer, stream):
+    schemas, topics = {}, {}
+    for record in stream:
+        if isinstance(record, Schema):
+            schemas[record.id] = record
+        elif isinstance(record, Channel):
+            writer.copy_channel(record, schemas.get(record.schema_id))
+            topics[record.id] = record.topic
+        elif isinstance(record, Message):
+            writer.write(topics[record.channel_id], record.log_time, record.data,
+                         record.sequence, publish_ns=record.publish_time)
+        elif isinstance(record, Metadata) and record.name not in _WRITTEN_BY_WRITER:
+            writer.add_metadata(record.name, dict(record.metadata))  # resets, ...
+
+
+def _verify(temp, messages):
+    """Read the new file back whole before it replaces anything."""
+    found = _scan(temp)
+    if not found.complete or found.messages != messages:
+        raise LogWriteError(f'{temp}: the rebuilt file reads back with {found.messages} of '
+                            f'{messages} messages ({found.stop or "incomplete"}); nothing '
+                            'was changed')
+
+
+def _swap(temp, target):
+    """The new file takes target's name; the old one keeps its data under a new name.
+    A hard link first, then an atomic rename: at no point is the old file gone."""
+    kept_as = None
+    if target.exists() and target.stat().st_size == 0:
+        target.unlink()  # an empty file holds nothing to keep
+    elif target.exists():
+        for n in itertools.count():
+            kept_as = target.with_name(target.name + BROKEN + (f'.{n}' if n else ''))
+            try:
+                os.link(target, kept_as)
+                break
+            except FileExistsError:
+                continue
+            except OSError:  # a file system without hard links
+                if not kept_as.exists():
+                    os.rename(target, kept_as)
+                    break
+    os.replace(temp, target)
+    _sync_directory(target.parent)
+    return kept_as
+
+
+def _sync_directory(path):
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+# ------------------------------------------------------------------------------ metadata.yaml
+
+def _complete(log, target, found):
+    """A complete .mcap: only a missing or damaged metadata.yaml is written again, from the
+    file's last rosbag2 record (what the writer wrote at close)."""
+    if _yaml_ok(log):
+        return Repaired('complete', found.messages, target)
+    info = None
+    with open(target, 'rb') as f:
+        for record in records(f):
+            if isinstance(record, Metadata) and record.name == ROSBAG2_RECORD:
+                info = record.metadata.get('serialized_metadata')
+    info = load_yaml(info, _YAML_MAX)
+    if not isinstance(info, dict) or 'version' not in info:
+        raise RefuelError(f'{target}: complete, but it holds no rosbag2 record to write '
+                          'metadata.yaml from')
+    _write_yaml(log, info, {})
+    return Repaired('metadata', found.messages, target)
+
+
+def _old_yaml(log):
+    """rosbag2_bagfile_information of the metadata.yaml there, or None."""
+    try:
+        with open(log / 'metadata.yaml', encoding='utf-8', errors='replace') as f:
+            value = load_yaml(f.read(_YAML_MAX + 1), _YAML_MAX)
+    except OSError:
+        return None
+    info = value.get('rosbag2_bagfile_information') if isinstance(value, dict) else None
+    return info if isinstance(info, dict) else None
+
+
+def _yaml_ok(log):
+    return _old_yaml(log) is not None
+
+
+def _old_custom_data(log):
+    """custom_data of a metadata.yaml that is there and readable (a recorder's loss counts)."""
+    data = (_old_yaml(log) or {}).get('custom_data')
+    return {str(k): str(v) for k, v in data.items()} if isinstance(data, dict) else {}
+
+
+def _write_yaml(log, info, old_custom):
+    custom = dict(old_custom)
+    custom.update(info.get('custom_data') or {})
+    info = dict(info, custom_data=custom)
+    try:
+        write_metadata_yaml(log, info)
+    except LogWriteError as exc:
+        raise LogWriteError(f'{exc}; the .mcap is complete: run the repair again when there '
+                            'is room') from None

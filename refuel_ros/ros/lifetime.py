@@ -123,12 +123,19 @@ def _accept_integers(node):
     node.add_pre_set_parameters_callback(as_doubles)
 
 
-def say(node, text):
-    """Log text, or print it to stderr once a signal has taken the context (and /rosout)."""
-    if node.context.ok():
-        node.get_logger().info(text)
+def say(node, text, level='info'):
+    """Log text at level (info, warning, error), or print it to stderr once a signal has
+    taken the context (and /rosout)."""
+    if node.context.ok():  # one call per level: rclpy refuses two severities at one line
+        if level == 'error':
+            node.get_logger().error(text)
+        elif level == 'warning':
+            node.get_logger().warning(text)
+        else:
+            node.get_logger().info(text)
     else:
-        print(f'[{node.get_name()}] {text}', file=sys.stderr)
+        tag = '' if level == 'info' else f'[{level.upper()}] '
+        print(f'{tag}[{node.get_name()}] {text}', file=sys.stderr)
 
 
 class CallbackGuard:

@@ -21,10 +21,11 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 
-from ..errors import RefuelError
+from ..errors import LogWriteError, RefuelError
 from ..log.bag import BagWriter
 from .lifetime import declare, run_node, say, spin
 from .recording import offered_qos
+from .sequence import SequenceCheck
 from .types import RclpyTypes
 
 DEFAULT_TOPICS = ('/clock', '/diagnostics')  # plus every topic under refuel/ (namespaced)
@@ -78,6 +79,7 @@ class RecorderNode(Node):
         self.bytes = 0
         self.lost = {}  # topic -> messages the middleware reports lost before we took them
         self.before_start = {}  # topic -> older than a late join: never ours to record
+        self.sequence = SequenceCheck()  # the same, counted from the publishers' numbers
         self.taken = {}  # topic -> messages recorded
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         steady = Clock(clock_type=ClockType.STEADY_TIME)  # wall periods, also with sim time
@@ -130,6 +132,7 @@ class RecorderNode(Node):
                            qos=[offered_qos(q) for q in offered])
         self.lost[name] = 0
         self.before_start[name] = 0
+        self.sequence.add_topic(name)
         self.taken[name] = 0
         events = SubscriptionEventCallbacks(
             message_lost=lambda info, n=name: self._on_lost(n, info))
@@ -171,16 +174,30 @@ class RecorderNode(Node):
                                   f'they could be recorded ({self.lost[name]} in all)',
                                   throttle_duration_sec=2.0)
 
+    def losses(self):
+        """topic -> messages lost: the gaps in its publishers' sequence numbers, or the
+        middleware's events for a topic whose samples carry none (ros/sequence.py)."""
+        check = self.sequence
+        return {name: check.lost[name] if check.counts(name) else self.lost[name]
+                for name in self.lost}
+
+    def _before_start(self):
+        check = self.sequence
+        return {name: check.before_start[name] if check.counts(name)
+                else self.before_start[name] for name in self.before_start}
+
     def _publish_diagnostics(self):
-        lost = sum(self.lost.values())
+        losses = self.losses()
+        lost = sum(losses.values())
         status = DiagnosticStatus(
             level=DiagnosticStatus.WARN if lost else DiagnosticStatus.OK,
             name=f'refuel_ros: {self.get_fully_qualified_name()}', hardware_id='recorder',
             message=f'{lost} messages lost' if lost else 'recording')
         values = {'messages_recorded': self.count, 'messages_lost': lost,
+                  'messages_lost_events': sum(self.lost.values()),
                   'bytes_recorded': self.bytes}
-        values.update({f'lost {name}': n for name, n in self.lost.items() if n})
-        values['not_recorded_before_start'] = sum(self.before_start.values())
+        values.update({f'lost {name}': n for name, n in losses.items()})
+        values['not_recorded_before_start'] = sum(self._before_start().values())
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.get_clock().now().to_msg()
@@ -193,6 +210,10 @@ class RecorderNode(Node):
         received = info.get('received_timestamp') if not self._sim_time else None
         t_ns = received or self.get_clock().now().nanoseconds
         self.bag.write(name, t_ns, data, publish_ns=info.get('source_timestamp') or t_ns)
+        if self.sequence.note(name, info):
+            self.get_logger().warning(
+                f'{name}: {self.sequence.lost[name]} messages lost in all (gaps in the '
+                'publishers\' sequence numbers)', throttle_duration_sec=2.0)
         self.taken[name] += 1
         self.count += 1
         self.bytes += len(data)
@@ -210,12 +231,21 @@ class RecorderNode(Node):
         """Finalise the log (summary, metadata.yaml), with the loss counts in custom_data."""
         if self.bag.failed is not None:  # already said once, by the fatal line
             return
-        lost = sum(self.lost.values())
-        self.bag.custom_data['messages_lost'] = str(lost)
-        self.bag.custom_data.update({f'messages_lost {n}': str(c) for n, c in self.lost.items()})
-        self.bag.custom_data.update({f'not_recorded_before_start {n}': str(c)
-                                     for n, c in self.before_start.items() if c})
-        self.bag.close()
+        losses = self.losses()
+        lost = sum(losses.values())
+        custom = self.bag.custom_data
+        custom['messages_lost'] = str(lost)
+        custom.update({f'messages_lost {n}': str(c) for n, c in losses.items()})
+        custom['messages_lost_events'] = str(sum(self.lost.values()))
+        custom.update({f'messages_lost_events {n}': str(c) for n, c in self.lost.items()})
+        custom.update({f'not_recorded_before_start {n}': str(c)
+                       for n, c in self._before_start().items() if c})
+        try:
+            self.bag.close()
+        except LogWriteError as exc:  # a full disk while finalising: said, and exit 1
+            say(self, f'log could not be finalised: {exc}', level='error')
+            self.exit_code = 1
+            return
         say(self, f'log finalised: {self.count} messages' + (
             f', {lost} lost in the middleware before recording' if lost else ''))
 

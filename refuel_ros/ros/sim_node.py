@@ -718,8 +718,9 @@ class SimNode(Node):
             try:
                 recording.close()
                 say(self, f'recording finalised ({recording.count} messages)')
-            except LogWriteError as exc:
-                say(self, f'recording could not be finalised: {exc}')
+            except LogWriteError as exc:  # a full disk at the last moment: exit 1, as mid-run
+                say(self, f'recording could not be finalised: {exc}', level='error')
+                self.exit_code = 1
 
     def _wait_for_acks(self):
         """A reliable reader still taking the last steps loses them if the writer goes now;
@@ -728,7 +729,9 @@ class SimNode(Node):
         if not self.context.ok():
             return
         deadline = time.monotonic() + ACK_WAIT_S
-        for pub in self.pubs.values():
+        # every reliable publisher a recorder takes: the state topics, /clock, the markers
+        # (they were left out, and a recorder lost the last markers uncounted), /diagnostics
+        for pub in [*self.pubs.values(), self.markers_pub, self.diagnostics_pub]:
             left = deadline - time.monotonic()
             if left <= 0.0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
                 say(self, 'exiting before every reliable subscriber acknowledged the last '
