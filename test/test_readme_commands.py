@@ -1,4 +1,4 @@
-"""Every `sh` block of README.md, run as written but shortened (durations cut; `make test`,
+"""Every `sh` block of README.md and docs/*.md, run as written but shortened (durations cut; `make test`,
 which is this suite, left out), in a fresh directory with a fresh environment: no inherited
 ROS or AMENT variables, a ROS domain of its own. A README command without a rule here fails
 the test, so a new command cannot go untried."""
@@ -46,7 +46,8 @@ RULES = [
 
 
 def _blocks():
-    text = (SOURCE / 'README.md').read_text()
+    text = ''.join(p.read_text() for p in [SOURCE / 'README.md',
+                                           *sorted((SOURCE / 'docs').glob('*.md'))])
     return [[line.split('  #')[0].strip() for line in block.splitlines()
              if line.strip() and not line.startswith('#')]
             for block in re.findall(r'^```sh\n(.*?)^```', text, re.S | re.M)]
@@ -112,7 +113,8 @@ def test_readme_block_runs(index, fresh):
             out, _ = proc.communicate(timeout=60)
         assert proc.returncode == 0, out
         _run('set -e\n' + '\n'.join(script[background + 1:]), work, env)
-    if index == 1:  # the pip recipe: what `ros2 run` then finds (ros2run's lookup)
+    if any(c.startswith('pip install -r requirements-ros.txt') for c in _blocks()[index]):
+        # the pip recipe: what `ros2 run` then finds (ros2run's lookup)
         _ros2_run(work, env, tmp / 'refuel-venv')
     assert not [p.name for p in work.iterdir() if p.name == 'build' or
                 p.name.endswith('.egg-info')]
