@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 # ament_index lookups (rclpy's share/ data) need the venv as a prefix; nothing sets it for us.
 export AMENT_PREFIX_PATH := $(abspath $(VENV))$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))
 
-.PHONY: venv run simulate test bench study clean
+.PHONY: venv run simulate test test-quick bench study clean
 ROS_ARGS ?=
 
 venv: $(STAMP)
@@ -30,8 +30,13 @@ run: $(STAMP)
 simulate: $(STAMP)
 	$(BIN)/refuel simulate oe_astro_nextsat --out runs/oe_$$(date +%Y%m%d_%H%M%S)
 
+# every test, on every core (pytest-xdist); worksteal evens out the long DDS and process tests
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto --dist worksteal
+
+# the tests that need neither DDS nor a subprocess (conftest.py fails one that starts a process)
+test-quick: $(STAMP)
+	REFUEL_TEST_QUICK=1 $(BIN)/python -m pytest -n auto -m "not ros and not process"
 
 # docs/study.md and docs/study/*.png from scratch (the thesis's chapter 3 with refuel sweep)
 study: $(STAMP)

@@ -15,6 +15,24 @@ if sys.prefix not in _prefixes:
     os.environ['AMENT_PREFIX_PATH'] = os.pathsep.join(_prefixes + [sys.prefix])
 
 
+QUICK = os.environ.get('REFUEL_TEST_QUICK') == '1'  # make test-quick
+
+
+@pytest.fixture(autouse=True)
+def _no_process_in_quick_tests(request, monkeypatch):
+    """make test-quick runs the tests marked neither ros nor process: one that starts a
+    process anyway is a mislabelled test, and fails here saying so."""
+    if not QUICK or request.node.get_closest_marker('process'):
+        return
+    import multiprocessing.process
+    import subprocess
+
+    def refuse(*args, **kwargs):
+        pytest.fail('this test starts a process: mark it @pytest.mark.process', pytrace=False)
+    monkeypatch.setattr(subprocess.Popen, '__init__', refuse)
+    monkeypatch.setattr(multiprocessing.process.BaseProcess, 'start', refuse)
+
+
 @pytest.fixture
 def ros_domain():
     """A ROS_DOMAIN_ID no other process on this machine holds while the test runs."""

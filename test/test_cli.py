@@ -27,6 +27,7 @@ def test_fixed_step_run_reports_event(capsys):
     assert 'flow stopped  at t = 1450.000 s: amount transferred' in capsys.readouterr().out
 
 
+@pytest.mark.process
 def test_errors_exit_2_with_one_line_and_no_traceback(tmp_path):
     bad = tmp_path / 'bad.yaml'
     bad.write_text('version: 1\nname: x\nbodies: 3\n')

@@ -8,6 +8,7 @@ import pytest
 pytestmark = pytest.mark.linter
 
 
+@pytest.mark.process
 def test_flake8_clean():
     pytest.importorskip('flake8')
     root = Path(__file__).resolve().parents[1]

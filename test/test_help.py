@@ -10,6 +10,7 @@ NODES = ('sim_node', 'recorder_node', 'replay_node', 'pd_controller')
 BIN = os.path.dirname(sys.executable)
 
 
+@pytest.mark.process
 @pytest.mark.parametrize('name', NODES)
 @pytest.mark.parametrize('flag', ['--help', '-h'])
 def test_help_prints_usage_parameters_and_topics(name, flag):
@@ -29,6 +30,7 @@ def test_help_prints_usage_parameters_and_topics(name, flag):
         assert topic in out.stdout
 
 
+@pytest.mark.process
 def test_refuel_help_lists_its_commands():
     out = subprocess.run([os.path.join(BIN, 'refuel'), '--help'], capture_output=True,
                          text=True, timeout=60)
@@ -51,6 +53,7 @@ def test_help_anywhere_but_as_a_value():
     (['--helpx'], 2, "unknown argument '--helpx'"),
     (['rate_hz:=50'], 2, 'parameters go after --ros-args'),
 ])
+@pytest.mark.process
 def test_own_arguments_other_than_help(argv, status, text):
     pytest.importorskip('rclpy')
     out = subprocess.run([os.path.join(BIN, 'sim_node'), *argv], capture_output=True,

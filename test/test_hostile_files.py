@@ -132,6 +132,7 @@ def _run_all(commands, parallel=3):
     return results
 
 
+@pytest.mark.process
 def test_refuel_simulate_refuses_each_hostile_file_in_one_line(corpus):
     results = _run_all({case: [sys.executable, '-m', 'refuel_ros', 'simulate', str(path)]
                         for case, path in corpus.items()})
@@ -200,6 +201,7 @@ def bad_logs(tmp_path_factory):
     return paths
 
 
+@pytest.mark.process
 def test_commands_refuse_files_that_are_not_logs_in_one_line(bad_logs):
     commands = {}
     for name, path in bad_logs.items():
@@ -218,6 +220,7 @@ def test_commands_refuse_files_that_are_not_logs_in_one_line(bad_logs):
     (['--rtol', 'inf'], '--rtol must be in'),
     (['--step', 'nan'], 'need a positive step'),
 ])
+@pytest.mark.process
 def test_absurd_run_settings_are_one_line(args, expected):
     proc = subprocess.run([sys.executable, '-m', 'refuel_ros', 'simulate', 'trmm_100', *args],
                           capture_output=True, text=True, timeout=BOUND_S)
@@ -234,6 +237,7 @@ def test_absurd_run_settings_are_one_line(args, expected):
     (lambda d: d['bodies'][0].update(name='b' * 200000), 'bodies[0].name: must be a name'),
     (lambda d: d.update(version=True), 'version: unsupported version True'),
 ])
+@pytest.mark.process
 def test_bad_values_are_quoted_short_on_one_line(tmp_path, edit, expected):
     """A bad value is quoted so the user can find it, escaped and cut to 60 characters."""
     path = tmp_path / 'bad.yaml'
@@ -255,6 +259,7 @@ def test_bad_values_are_quoted_short_on_one_line(tmp_path, edit, expected):
     ['replay', 'LOG', '--rate', '1e-300'],
     ['export', 'LOG', '--csv', '/proc/refuel_csv'],
 ])
+@pytest.mark.process
 def test_more_bad_arguments_are_one_short_line(tmp_path, argv):
     """Found by the second review: long names, sweep paths, replay rates, CSV targets."""
     if 'LOG' in argv:

@@ -111,6 +111,7 @@ def _repair_cli(log, fsize=None):
                           capture_output=True, text=True, timeout=300, preexec_fn=limit)
 
 
+@pytest.mark.process
 def test_a_repair_that_runs_out_of_room_changes_nothing_and_the_next_one_works(
         complete_log, tmp_path):
     """The issue's first reproduction, with RLIMIT_FSIZE standing in for the full disk:
@@ -305,6 +306,7 @@ def test_a_decompression_bomb_is_refused_at_its_declared_size(tmp_path):
     assert repair(tmp_path / 'bomb').messages == 1
 
 
+@pytest.mark.process
 def test_a_chunk_that_inflates_past_its_declared_size_is_cut_there(tmp_path):
     """The chunk says 1 MiB and holds 300 MiB: the decompressor's output is capped, so memory
     stays near the declared size (measured in a child process: its peak RSS)."""
@@ -323,6 +325,7 @@ def test_a_chunk_that_inflates_past_its_declared_size_is_cut_there(tmp_path):
     assert int(out[1]) < 250_000  # kB: the 300 MiB were never held
 
 
+@pytest.mark.process
 def test_billion_laughs_in_the_qos_metadata_is_copied_not_expanded(tmp_path):
     laughs = 'a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]\n' + ''.join(
         f'{chr(98 + i)}: &{chr(98 + i)} [*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)},'
@@ -380,6 +383,7 @@ def _tmpfs(path, size):
     return done.returncode == 0
 
 
+@pytest.mark.process
 def test_a_real_full_disk_during_repair_then_room_again(complete_log, tmp_path):
     """The issue's reproduction on a real file system: a small tmpfs, filled up."""
     disk = tmp_path / 'disk'

@@ -1,7 +1,7 @@
-"""Every `sh` block of README.md and docs/*.md, run as written but shortened (durations cut; `make test`,
-which is this suite, left out), in a fresh directory with a fresh environment: no inherited
-ROS or AMENT variables, a ROS domain of its own. A README command without a rule here fails
-the test, so a new command cannot go untried."""
+"""Every `sh` block of README.md and docs/*.md, run as written but shortened (durations cut;
+`make test`, which is this suite, left out), in a fresh directory with a fresh environment:
+no inherited ROS or AMENT variables, a ROS domain of its own. A README command without a rule
+here fails the test, so a new command cannot go untried."""
 import os
 import re
 import shutil

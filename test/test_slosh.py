@@ -224,6 +224,7 @@ def test_a_slosh_mass_that_leaves_its_tank_stops_the_run_with_the_reason():
     assert np.linalg.norm(s[0]) <= reach  # the last good state is kept
 
 
+@pytest.mark.process
 def test_fixed_steps_too_long_for_the_slosh_mode_are_named(tmp_path):
     """refuel simulate --step warns with the steps per period (sim_node does at start)."""
     import subprocess

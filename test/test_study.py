@@ -134,6 +134,7 @@ def _mc(out, seed, *extra):
                  '--vary', 'bodies.1.mass=uniform(2000,2200)', *extra])
 
 
+@pytest.mark.process
 def test_a_seeded_monte_carlo_repeats_and_another_seed_differs(tmp_path):
     assert _mc(tmp_path / 'a', 7, '--workers', '1') == 0
     assert _mc(tmp_path / 'b', 7, '--workers', '2', '--batch', '4') != 2
@@ -168,6 +169,7 @@ def test_monte_carlo_draws_follow_their_laws_and_repeat_for_every_set_value():
     assert plan.scenario(5).orbit.semi_major_axis > 6.8e6  # 480e3 parsed as a number
 
 
+@pytest.mark.process
 def test_dask_local_cluster_gives_the_local_table(tmp_path):
     """A real dask.distributed LocalCluster (two worker processes) against local processes:
     byte-identical summary.csv and summary.md, batched units and single-run units alike."""
@@ -327,6 +329,7 @@ def _sweep_with_a_row(tmp_path):
     return proc, table
 
 
+@pytest.mark.process
 @pytest.mark.parametrize('signals', [1, 2])
 def test_ctrl_c_keeps_the_finished_rows_in_a_valid_table(tmp_path, signals):
     """A terminal's Ctrl-C (SIGINT to the process group: the sweep and its workers) once the
@@ -428,6 +431,7 @@ def test_logs_are_refused_where_logs_already_are(tmp_path, capsys):
     assert 'already holds logs' in capsys.readouterr().err
 
 
+@pytest.mark.process
 @pytest.mark.parametrize('how', ['SIGTERM', 'SIGKILL'])
 def test_a_terminated_sweep_leaves_no_worker_behind(tmp_path, how):
     """SIGTERM (what timeout, systemd and SLURM send) stops the sweep as Ctrl-C does (exit

@@ -1,9 +1,12 @@
 """`make study` in its reduced form: docs/study.md and every figure it links, from scratch."""
 import re
 
+import pytest
+
 from refuel_ros.study import report
 
 
+@pytest.mark.process
 def test_the_reduced_study_writes_every_section_figure_and_number(tmp_path):
     assert report.main(['--quick', '--out', str(tmp_path), '--workers', '2']) == 0
     text = (tmp_path / 'study.md').read_text()
