@@ -25,7 +25,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'test'))
 
 from helpers import two_tank  # noqa: E402
-from refuel_ros.dynamics import Simulator  # noqa: E402
+from refuel_ros.simulation import Simulator  # noqa: E402
 from refuel_ros.dynamics.mass import combine  # noqa: E402
 from refuel_ros.scenario import load_scenario  # noqa: E402
 

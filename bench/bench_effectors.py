@@ -20,8 +20,8 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'test'))
 
 from refuel_ros.runs import default_duration, run_simulation  # noqa: E402
-from refuel_ros.dynamics import Simulator  # noqa: E402
-from refuel_ros.dynamics.simulator import RTOL  # noqa: E402
+from refuel_ros.simulation import Simulator  # noqa: E402
+from refuel_ros.simulation import RTOL  # noqa: E402
 from refuel_ros.scenario import load_scenario  # noqa: E402
 from test_line_momentum import SLOSH, _scenario  # noqa: E402
 

@@ -19,7 +19,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'test'))
 
 from helpers import mission  # noqa: E402
-from refuel_ros.dynamics import Simulator  # noqa: E402
+from refuel_ros.simulation import Simulator  # noqa: E402
 from refuel_ros.dynamics.rotation import quat_rows  # noqa: E402
 from refuel_ros.environment.model import SOURCES  # noqa: E402
 from refuel_ros.scenario import load_scenario  # noqa: E402

@@ -21,7 +21,7 @@ from pathlib import Path
 
 
 def trajectory(samples):
-    from refuel_ros.dynamics import Simulator
+    from refuel_ros.simulation import Simulator
     from refuel_ros.scenario import load_scenario
     scenario = load_scenario('trmm_100')
     return scenario, Simulator(scenario).advance(samples / 10.0 - 0.1, 0.1)

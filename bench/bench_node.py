@@ -90,7 +90,7 @@ def slosh_scenario(free):
 
 def bare_simulator_rate(scenario='oe_astro_nextsat', steps=20000):
     """Steps/s of the same work without ROS: integrate and compute every output."""
-    from refuel_ros.dynamics import Simulator
+    from refuel_ros.simulation import Simulator
     from refuel_ros.scenario import load_scenario
     sim = Simulator(load_scenario(scenario))
     start = time.monotonic()

@@ -19,7 +19,7 @@ import time
 import numpy as np
 import yaml
 
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.runs import default_duration, simulate
 from refuel_ros.scenario import load_scenario, parse_scenario
 

@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from .dynamics.simulator import RTOL
+from .simulation import RTOL
 from .errors import RefuelError, fold
 from .control.gnc import ACTUATORS, FEEDBACKS, PD_DEFAULTS
 from .progress import Progress
@@ -101,7 +101,7 @@ def cmd_scenarios(args):
 
 
 def cmd_simulate(args):
-    from .dynamics import Simulator
+    from .simulation import Simulator
     from .scenario import load_scenario
     scenario = load_scenario(args.scenario)
     if args.out and os.path.lexists(args.out):  # before the run, not after it

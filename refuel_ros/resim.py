@@ -11,7 +11,7 @@ from dataclasses import dataclass, fields, is_dataclass
 import numpy as np
 
 from .commands import Commands
-from .dynamics import Simulator
+from .simulation import Simulator
 from .errors import RefuelError
 from .log import BagReader
 from .log.bag import RESET_RECORD

@@ -40,7 +40,7 @@ def check_run(duration, rate_hz, step, rtol):
 
 def run_simulation(sim, duration, rate_hz, step, rtol, progress):
     """Run sim for duration s in chunks (for progress); returns the joined Trajectory."""
-    from .dynamics import Trajectory
+    from .dynamics.output import Trajectory
     check_run(duration, rate_hz, step, rtol)
     period = 1.0 / rate_hz
     samples = int(math.floor(duration * rate_hz + 1e-9))  # whole periods, then the rest
@@ -112,7 +112,7 @@ def run_loop(sim, duration, rate_hz, step, rtol, progress, sensors, gnc=None, co
     Returns a Run."""
     from .commands import Commands
     from .control.effort import Effort
-    from .dynamics import Trajectory
+    from .dynamics.output import Trajectory
     from .messages import stamp_ns
     check_run(duration, rate_hz, step, rtol)
     period = 1.0 / (control_hz if gnc is not None else rate_hz)

@@ -8,7 +8,7 @@ from refuel_ros.analysis.arrays import find, load_log, to_dataframe
 from refuel_ros.analysis.export import export_csv
 from refuel_ros.analysis.plots import compare_figures, render, run_figures, wrap_deg
 from refuel_ros.cli import main
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.log import write_trajectory
 
 from helpers import mission

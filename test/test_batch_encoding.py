@@ -8,7 +8,7 @@ import yaml
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.log import types, write_trajectory
 from refuel_ros.log.batch import BatchEncoder
 from refuel_ros.log.offline import absolute

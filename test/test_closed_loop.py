@@ -16,7 +16,7 @@ import pytest
 
 from processes import LineReader
 from refuel_ros.analysis.arrays import load_log
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.messages import stamps_ns
 from refuel_ros.runs import simulate
 from refuel_ros.scenario import load_scenario

@@ -15,7 +15,7 @@ from refuel_ros.control.allocation import WheelAllocator
 from refuel_ros.control.effort import Effort
 from refuel_ros.control.gnc import Gnc
 from refuel_ros.control.mekf import Mekf
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.dynamics.rotation import quat_multiply
 from refuel_ros.errors import RefuelError
 from refuel_ros.messages import stamp_ns

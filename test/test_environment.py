@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad, simpson
 
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.environment.atmosphere import TABLE, density
 from refuel_ros.environment.drag import drag_force_torque
 from refuel_ros.environment.facets import Facet, body_facets

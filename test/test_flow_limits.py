@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.errors import InputError
 
 from helpers import two_tank

@@ -82,7 +82,7 @@ def test_the_mosaic_holds_every_panel_once(layout):
 
 def test_receive_time_starts_at_zero_in_an_offline_log(tmp_path):
     """Foxglove's x = receive time - the log's first message time: 0 at the first sample."""
-    from refuel_ros.dynamics import Simulator
+    from refuel_ros.simulation import Simulator
     from refuel_ros.log import BagReader, write_trajectory
     from refuel_ros.scenario import load_scenario
     scenario = load_scenario('oe_astro_nextsat')

@@ -7,7 +7,7 @@ from decimal import Decimal, getcontext
 import pytest
 
 from refuel_ros.commands import Commands, saturate
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.errors import SimulationError
 
 from helpers import two_tank
@@ -146,7 +146,7 @@ def test_a_state_no_spacecraft_reaches_stops_the_run_in_bounded_time():
 
     import yaml
 
-    from refuel_ros.dynamics.simulator import OMEGA_LIMIT
+    from refuel_ros.simulation import OMEGA_LIMIT
     from refuel_ros.scenario import parse_scenario
     scenario = parse_scenario(yaml.safe_dump(_blowtorch(_trmm())), '<blowtorch>')
     start = time.monotonic()

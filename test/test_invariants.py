@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.dynamics.rotation import euler321_rates, euler321_to_matrix, quat_to_matrix
 
 from helpers import mission, two_tank

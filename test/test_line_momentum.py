@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.scenario import load_scenario, scenario_from_dict
 
 M_A, M_B, M_D, M_R, LINE_MASS = 300.0, 200.0, 800.0, 200.0, 6.0

@@ -18,7 +18,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap.records import Chunk
 
-from refuel_ros.dynamics.simulator import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.errors import LogWriteError, RefuelError
 from refuel_ros.log import BagReader, BagWriter, write_trajectory
 from refuel_ros.log.repair import repair

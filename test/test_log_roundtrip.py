@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import yaml
 
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.errors import RefuelError
 from refuel_ros.log import BagReader, write_trajectory
 from refuel_ros.scenario import load_scenario, parse_scenario

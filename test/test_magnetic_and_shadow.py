@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.environment.magnetic import (
     G10, G11, H11, R_REFERENCE, dipole_axis_eci, dipole_field, gmst, magnetic_torque)
 from refuel_ros.environment.sun import R_EARTH, R_SUN, sunlit_fraction

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.log import BagReader, types, write_trajectory
 from refuel_ros.log.batch import BatchEncoder
 from refuel_ros.markers import ARROW, CUBE, MARKERS_TYPE, TEXT, MarkerBuilder

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.dynamics.stack import mass_model
 from refuel_ros.environment.facets import body_facets
 from refuel_ros.scenario import ScenarioError, load_scenario, scenario_from_dict

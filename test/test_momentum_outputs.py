@@ -4,7 +4,7 @@ import pytest
 import yaml
 
 from refuel_ros.analysis.arrays import load_log
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.log import write_trajectory
 
 from test_line_momentum import SLOSH, _scenario
@@ -21,7 +21,7 @@ def test_offline_log_carries_total_momentum_energy_and_slosh(tmp_path):
     parts = [sim.advance(20.0, 0.5)]
     sim.set_flow_rate(-2.0)  # an impulse mid-run
     parts.append(sim.advance(20.0, 0.5).rows(1))
-    from refuel_ros.dynamics import Trajectory
+    from refuel_ros.dynamics.output import Trajectory
     tr = Trajectory.concatenate(parts)
     write_trajectory(tmp_path / 'log', tr, sim.scenario, events=sim.events)
     arrays = load_log(tmp_path / 'log')

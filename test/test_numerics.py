@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from refuel_ros.runs import run_simulation
-from refuel_ros.dynamics import Simulator
-from refuel_ros.dynamics.simulator import ATOL, RTOL
+from refuel_ros.simulation import Simulator
+from refuel_ros.simulation import ATOL, RTOL
 from refuel_ros.messages import stamp_ns
 from refuel_ros.scenario import builtin_names, load_scenario
 

@@ -8,7 +8,7 @@ from refuel_ros.analysis.arrays import load_log
 from refuel_ros.analysis.plots import (
     Figure, Panel, Series, compare_figures, run_figures, tidy, wrap_deg)
 from refuel_ros.cli import main
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.log import BagWriter, types, write_trajectory
 from refuel_ros.scenario import load_scenario
 

@@ -7,7 +7,7 @@ import pytest
 import yaml
 from mcap.reader import make_reader
 
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.log import BagReader, write_trajectory
 from refuel_ros.log.bag import BagWriter
 from refuel_ros.log.repair import repair

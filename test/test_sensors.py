@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.dynamics.rotation import quat_multiply
 from refuel_ros.errors import ScenarioError
 from refuel_ros.messages import stamp_ns

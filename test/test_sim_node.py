@@ -11,7 +11,7 @@ from geometry_msgs.msg import Vector3Stamped  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 
-from refuel_ros.dynamics import Simulator  # noqa: E402
+from refuel_ros.simulation import Simulator  # noqa: E402
 from refuel_ros.messages import TYPES, output_topics  # noqa: E402
 from refuel_ros.scenario import load_scenario  # noqa: E402
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.dynamics.rotation import quat_to_matrix
 from refuel_ros.messages import SLOSH
 from refuel_ros.scenario import ScenarioError, load_scenario, scenario_from_dict

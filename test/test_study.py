@@ -14,7 +14,7 @@ import pytest
 
 from helpers import two_tank
 from refuel_ros.cli import main
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.dynamics.output import _ARRAYS
 from refuel_ros.dynamics.stack import mass_model
 from refuel_ros.progress import Progress

@@ -16,7 +16,7 @@ from scipy.integrate import simpson
 
 from refuel_ros.actuators.thrusters import G0
 from refuel_ros.commands import Commands
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator
 from refuel_ros.dynamics.rotation import quat_to_matrix
 from refuel_ros.errors import InputError, ScenarioError
 from refuel_ros.scenario import load_scenario, parse_scenario

@@ -13,7 +13,7 @@ import yaml
 
 from refuel_ros.actuators.wheels import FRICTION_SPEED, TAPER, friction_torque, motor_torque
 from refuel_ros.commands import Commands
-from refuel_ros.dynamics import Simulator
+from refuel_ros.simulation import Simulator, rhs
 from refuel_ros.errors import InputError, ScenarioError
 from refuel_ros.scenario import parse_scenario
 
@@ -341,7 +341,7 @@ def test_offline_log_carries_wheels_and_plots_them(tmp_path):
 @pytest.mark.parametrize('name', ['oe_astro_nextsat_gnc', 'wheels_torque_free'])
 def test_gyrostat_shortcut_equals_the_coupled_rows(name):
     """The wheels-only derivative (rates with I_C − Σ J e eᵀ) against the general coupled
-    solve of effectors.py, at states with the wheels spinning and commanded."""
+    solve of dynamics/parts.py, at states with the wheels spinning and commanded."""
     from refuel_ros.scenario import load_scenario
     if name.startswith('oe'):  # without its thrusters (they make it an open system)
         data = yaml.safe_load(load_scenario(name).text)
@@ -358,8 +358,8 @@ def test_gyrostat_shortcut_equals_the_coupled_rows(name):
     for _ in range(3):
         sim.step(0.5)
         state = sim._state
-        short = sim._gyrostat_derivative(sim.t, state, sim.flow_rate)
-        full = sim._coupled(sim.t, state, sim.flow_rate, 0.0)
+        short = rhs.gyrostat_derivative(sim, sim.t, state, sim.flow_rate)
+        full = rhs.coupled(sim, sim.t, state, sim.flow_rate, 0.0)
         assert np.allclose(short, full, rtol=1e-12, atol=1e-15)
 
 

@@ -19,7 +19,7 @@ States: the propellant burned from each feeding tank (kg). The Simulator switche
 and off between integrator pieces; a switch steps ṁ_j and so h, and is applied as the impulse
 that keeps the momentum continuous (``feed_momentum``).
 """
-from ..dynamics.effectors import Terms
+from ..dynamics.parts import Terms
 from ..dynamics.vec import ZERO, add, cross, scale, sub
 
 G0 = 9.80665  # m/s², standard gravity (Isp in seconds)

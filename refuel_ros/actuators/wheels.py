@@ -1,4 +1,4 @@
-"""Balanced reaction wheels as a state effector of the stack (dynamics/effectors.py).
+"""Balanced reaction wheels as a state effector of the stack (dynamics/parts.py).
 
 A gyrostat (Hughes, *Spacecraft Attitude Dynamics*, ch. 3.5; Basilisk's
 reactionWheelStateEffector, balanced model): each rotor spins about a fixed axis e_i of the
@@ -25,7 +25,7 @@ fraction of a revolution per minute of standstill.
 """
 import math
 
-from ..dynamics.effectors import Terms
+from ..dynamics.parts import Terms
 from ..dynamics.vec import ZERO
 
 TAPER = 0.01  # of max_speed: the band below it over which the accelerating torque fades out

@@ -20,7 +20,7 @@ torques           {source: N·m} about the COM, stack axes; ``mass_flow`` = −�
                   plume), and ``total`` the sum of all of them
 forces            {source: N} in stack axes, same sources (zero for mass_flow and control)
 angular_momentum  N·m·s, the whole system's H about its COM in eci: R_NB (I_C ω + Σ h_e), the
-                  rigid part plus the line propellant and the slosh masses (effectors.py)
+                  rigid part plus the line propellant and the slosh masses (parts.py)
 rotational_energy J, ½ ωᵀ I_C ω
 kinetic_energy    J, kinetic energy about the COM of the rigid stack and the slosh masses
                   (exact at ṁ = 0; the flowing propellant's own motion is not counted)

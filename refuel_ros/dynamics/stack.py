@@ -4,7 +4,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .effectors import SloshMass
+from .slosh import SloshMass
 from .mass import MassModel, box_inertia, cylinder_inertia, sphere_inertia
 
 

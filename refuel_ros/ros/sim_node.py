@@ -34,7 +34,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from ..commands import Commands, REJECTIONS
 from ..control.effort import Effort
-from ..dynamics import Simulator
+from ..simulation import Simulator
 from ..actuators.wheels import step_problem as wheel_step_problem
 from ..dynamics.stack import slosh_step_problem
 from ..errors import LogWriteError, RefuelError, fold

@@ -15,7 +15,7 @@ from scipy.integrate._ivp.rk import DOP853
 from ..dynamics.eom import InertiaPolynomial, rates
 from ..dynamics.output import Trajectory
 from ..dynamics.rotation import euler321_of_rows_many
-from ..dynamics.simulator import ATOL, OMEGA_LIMIT, RTOL
+from ..simulation import ATOL, OMEGA_LIMIT, RTOL
 from ..errors import SimulationError
 from ..sensors.suite import SensorSuite
 

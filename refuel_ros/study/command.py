@@ -5,7 +5,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from ..dynamics import Simulator
+from ..simulation import Simulator
 from ..errors import RefuelError, fold
 from ..progress import Progress
 from ..runs import check_run, default_duration

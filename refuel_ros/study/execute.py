@@ -6,7 +6,7 @@ cheaply and a remote worker needs nothing from the caller's machine (but --logs'
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..dynamics import Simulator
+from ..simulation import Simulator
 from ..errors import RefuelError, fold
 from ..runs import check_run, default_duration, simulate
 from . import batch, metrics

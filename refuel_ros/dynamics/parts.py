@@ -1,0 +1,180 @@
+"""The interface of the stack's state parts ("state effectors", as Basilisk calls them).
+
+The *hub* is the thesis's rigid stack: structure, line mass and tank propellant at the tank
+centroids, with propellant moved between tanks at the flow ṁ. An *effector* holds momentum
+relative to the hub's structure: the propellant flowing through the line, slosh masses, (issue
+11) reaction wheels. About the system COM C, in stack axes,
+
+    H = I_C ω + Σ_e h_e
+
+and the motion obeys dH/dt|_eci = τ_ext (a closed system), i.e. in stack axes
+
+    I_C ω̇ + Σ_e G_e a_e = τ − İ_C ω − ω × H − Σ_e (ḣ⁰_e + m̈ ∂ḣ_e/∂m̈)       rotational rows
+    R_e ω̇ + B_e a_e     = f⁰_e + m̈ ∂f_e/∂m̈                                 each effector's rows
+
+a_e are the effector's accelerations (none for the line) and ḣ_e = ḣ⁰_e + G_e a_e + m̈ ∂ḣ_e/∂m̈.
+Effectors couple only through the hub, so each one eliminates its own rows (a = B⁻¹ (f − R ω̇),
+Basilisk's back-substitution): the hub solves a 3×3 system for ω̇, then every effector gets
+its a_e. A step Δṁ of the flow is the same system integrated over an instant: the jump
+[Δω, Δ rates] solves it against Δṁ times the m̈ columns (``Coupling.impulse``), which keeps
+R (I_C ω + Σ h_e) continuous. Derivation and assumptions: docs/physics.md.
+
+Every effector implements ``state_size``, ``initial_state()``, ``adjust(inst, y)`` (only those
+that move mass change the hub's COM and inertia), ``terms(inst, y)`` -> Terms and
+``derivative(y, accelerations)``.
+
+The parts themselves live one per module: the line (dynamics/line.py), slosh
+(dynamics/slosh.py), reaction wheels (actuators/wheels.py), RCS thrusters
+(actuators/thrusters.py). ``Coupling`` joins whatever list of parts a stack has; it knows
+none of them by name.
+"""
+from dataclasses import dataclass
+
+from .eom import inverse6
+from .vec import ZERO, add as _add, scale as _scale, sub as _sub
+
+# Plain floats and tuples throughout, as in eom.py: on 3-vectors numpy's call overhead costs
+# more than the arithmetic (np.cross alone took 90 µs), and this runs four times per RK4 step.
+# Symmetric tensors are 6-tuples (xx, yy, zz, xy, xz, yz).
+
+
+def sym_times(s, v):
+    """6-tuple symmetric tensor times a vector."""
+    return (s[0] * v[0] + s[3] * v[1] + s[4] * v[2], s[3] * v[0] + s[1] * v[1] + s[5] * v[2],
+            s[4] * v[0] + s[5] * v[1] + s[2] * v[2])
+
+
+def _lin6(*pairs):
+    """Σ k_i T_i for (k_i, 6-tuple T_i) pairs."""
+    a = b = c = d = e = f = 0.0
+    for k, t in pairs:
+        a += k * t[0]
+        b += k * t[1]
+        c += k * t[2]
+        d += k * t[3]
+        e += k * t[4]
+        f += k * t[5]
+    return (a, b, c, d, e, f)
+
+
+@dataclass(slots=True)
+class Instant:
+    """The hub at one instant, stack axes: x (kg moved), ṁ, m̈ (kg/s, kg/s²), ω (rad/s),
+    total mass M (kg), COM c (m) and its rate ċ (m/s), the known part of c̈ (m/s²) and its m̈
+    column (m/kg), inertia I_C and İ_C about C (6-tuples, kg·m², kg·m²/s), and the
+    non-gravitational acceleration of C (m/s², stack axes). 3-vectors are tuples."""
+
+    x: float
+    mdot: float
+    mddot: float
+    omega: tuple
+    mass: float
+    com: tuple
+    com_rate: tuple
+    com_accel: tuple
+    com_accel_m: tuple
+    inertia: tuple
+    inertia_rate: tuple
+    accel: tuple = ZERO
+
+
+ZERO6 = (0.0,) * 6
+
+
+@dataclass
+class Terms:
+    """One effector's part of the coupled equations, already reduced to the hub's three rows
+    (Basilisk's back-substitution): its rows R ω̇ + B a = f are solved for a = B⁻¹ (f − R ω̇),
+    which leaves the hub with (I_C − G B⁻¹ R) ω̇ = rhs − G B⁻¹ f, and ``back`` recovers a."""
+
+    h: tuple                       # N·m·s, momentum about C beyond I_C ω
+    hdot0: tuple                   # its rate without the a and m̈ parts
+    hdot_m: tuple = ZERO           # ∂ḣ/∂m̈
+    inertia_shift: tuple = ZERO6   # G B⁻¹ R (6-tuple)
+    torque_shift: tuple = ZERO     # G B⁻¹ f⁰
+    torque_shift_m: tuple = ZERO   # G B⁻¹ ∂f/∂m̈
+    back: object = None            # back(ω̇, m̈ or step, impulse) -> accelerations (or jumps)
+
+
+class Coupling:
+    """Assembles and solves the coupled rows of the hub and its effectors."""
+
+    def __init__(self, effectors):
+        self.effectors = tuple(effectors)
+        self.sizes = [e.state_size for e in self.effectors]
+        self.offsets = [sum(self.sizes[:i]) for i in range(len(self.sizes) + 1)]
+
+    def split(self, y):
+        return [y[a:b] for a, b in zip(self.offsets, self.offsets[1:])]
+
+    def initial_state(self):
+        return sum((e.initial_state() for e in self.effectors), ())
+
+    def jumped(self, y, jumps):
+        """The effector states y after an impulse's jumps (``impulse``)."""
+        return sum((e.jumped(ye, d) for e, ye, d in zip(self.effectors, self.split(y), jumps)),
+                   ())
+
+    def adjust(self, inst, y):
+        """Move inst's COM and inertia for the effector states y (before the environment,
+        which needs them)."""
+        for e, ye in zip(self.effectors, self.split(y)):
+            e.adjust(inst, ye)
+
+    def terms(self, inst, y):
+        """Each effector's Terms at the adjusted inst."""
+        return [e.terms(inst, ye) for e, ye in zip(self.effectors, self.split(y))]
+
+    def internal(self, inst, y):
+        """Σ h_e (N·m·s, stack axes) at the adjusted inst, without the equations' terms."""
+        h = ZERO
+        for e, ye in zip(self.effectors, self.split(y)):
+            h = _add(h, e.momentum(inst, ye))
+        return h
+
+    def momentum(self, inst, terms):
+        """H (3-tuple, N·m·s) about C, stack axes."""
+        h = sym_times(inst.inertia, inst.omega)
+        for t in terms:
+            h = _add(h, t.h)
+        return h
+
+    def accelerations(self, inst, terms, torque):
+        """(ω̇, [a_e]) from the hub's reduced rows, then each effector's back-substitution."""
+        wx, wy, wz = inst.omega
+        mddot = inst.mddot
+        i = inst.inertia
+        hx = i[0] * wx + i[3] * wy + i[4] * wz
+        hy = i[3] * wx + i[1] * wy + i[5] * wz
+        hz = i[4] * wx + i[5] * wy + i[2] * wz
+        d = inst.inertia_rate
+        rx = torque[0] - (d[0] * wx + d[3] * wy + d[4] * wz)
+        ry = torque[1] - (d[3] * wx + d[1] * wy + d[5] * wz)
+        rz = torque[2] - (d[4] * wx + d[5] * wy + d[2] * wz)
+        for t in terms:
+            h, g, gm, u, um = t.h, t.hdot0, t.hdot_m, t.torque_shift, t.torque_shift_m
+            hx, hy, hz = hx + h[0], hy + h[1], hz + h[2]
+            rx -= g[0] + u[0] + mddot * (gm[0] + um[0])
+            ry -= g[1] + u[1] + mddot * (gm[1] + um[1])
+            rz -= g[2] + u[2] + mddot * (gm[2] + um[2])
+        rot = (rx - (wy * hz - wz * hy), ry - (wz * hx - wx * hz), rz - (wx * hy - wy * hx))
+        w_dot = sym_times(inverse6(self._reduced(inst, terms)), rot)
+        return w_dot, [t.back(w_dot, mddot) if t.back else () for t in terms]
+
+    def impulse(self, inst, terms, jump):
+        """(Δω, [Δ rates]) for a step of jump kg/s in ṁ: the m̈ columns integrated over it."""
+        rot = ZERO
+        for t in terms:
+            rot = _sub(rot, _scale(jump, _add(t.hdot_m, t.torque_shift_m)))
+        d_omega = sym_times(inverse6(self._reduced(inst, terms)), rot)
+        return d_omega, [t.back(d_omega, jump, True) if t.back else () for t in terms]
+
+    def kick(self, inst, terms, dh):
+        """(Δω, [Δ rates]) for a step dh of the effectors' momentum over an instant."""
+        d_omega = sym_times(inverse6(self._reduced(inst, terms)), _scale(-1.0, dh))
+        return d_omega, [t.back(d_omega, 0.0, True) if t.back else () for t in terms]
+
+    @staticmethod
+    def _reduced(inst, terms):
+        """I_C − Σ G B⁻¹ R: the hub's inertia with the effectors' own motion eliminated."""
+        return _lin6((1.0, inst.inertia), *((-1.0, t.inertia_shift) for t in terms))

@@ -1,0 +1,149 @@
+"""The output record: every derived quantity of one state (a Sample), a Trajectory of them,
+and what the sensors sense at a point of the structure."""
+import math
+
+from ..dynamics.output import Trajectory, Sample
+from ..dynamics.rotation import (
+    euler321_of_rows, quat_rows, times_vector, transpose_times, transpose_times_vector)
+from ..dynamics.vec import ZERO, add, cross, norm, scale, sub
+from ..environment.orbit import gravity, lvlh_rows
+from ..sensors.suite import Truth
+from . import rhs
+from .state import rows, unit
+
+
+def sensor_truth(sim, point=ZERO, sample=None):
+    """What sensors sense now (sensors.suite.Truth): ω, q, the Sun direction, and the
+    specific force at point (m, stack coordinates, fixed in the structure):
+
+        f = a_ng + ω̇ × ρ + ω × (ω × ρ) − 2 ω × ċ − c̈ − R_NBᵀ (g(r + R_NB ρ) − g(r))
+
+    with ρ = point − c: the COM's non-gravitational acceleration, the point's motion
+    relative to the moving COM, and the tidal difference of gravity between them. sample:
+    this instant's ``sample()``, whose environment is then not evaluated again."""
+    t, s = sim.t, sim._state
+    rate, slope, _ = sim.flow.segment(t, s[7])
+    inst = rhs.instant(sim, s, rate, slope)
+    sim._coupling.adjust(inst, s[sim._eff:])
+    q = unit(s[:4])
+    r_nb = quat_rows(q)
+    env = None
+    if sim.environment is not None and sample is not None:
+        env = rhs.environment_of(sim, sample)
+    d = rhs.rhs(sim, t, s, rate, slope, env)
+    push = sim.rcs.loads(inst)[0] if sim.rcs is not None else ZERO
+    if sim.environment is not None:
+        push = env[1] if env is not None else rhs.environment(
+            sim, t, s, r_nb, rows(inst.inertia), inst.com, inst.mass, push)[1]
+    w, w_dot = s[4:7], d[4:7]
+    c_rate = inst.com_rate
+    c_accel = add(inst.com_accel, scale(slope, inst.com_accel_m))
+    if sim.slosh is not None:
+        c_accel = add(c_accel, sim.slosh.com_accel(
+            s[7], inst.mass, d[sim._eff + sim.slosh.n:sim._wheel_at]))
+    rho = sub(point, inst.com)
+    force = add(add(cross(w_dot, rho), cross(w, cross(w, rho))),
+                scale(-1.0, add(scale(2.0, cross(w, c_rate)), c_accel)))
+    force = add(force, scale(1.0 / inst.mass, push))
+    sun = None
+    if sim.environment is not None:
+        r = s[8:11]
+        at_point = add(r, times_vector(r_nb, rho))
+        j2 = sim.scenario.orbit.j2
+        tidal = transpose_times_vector(r_nb, sub(gravity(at_point, j2=j2), gravity(r, j2=j2)))
+        force = sub(force, tidal)
+        to_sun = sub(sim.environment.sun(t), r)
+        sun = scale(1.0 / norm(to_sun), to_sun)
+    return Truth(omega=tuple(w), specific_force=force, quaternion=q, r_nb=r_nb, sun=sun)
+
+
+def sample(sim):
+    """The current state and every derived output (a Sample)."""
+    return sample_of(sim, sim.t, sim._state, sim.flow_rate, sim.control_torque)
+
+
+def trajectory(sim, t, states, flows, controls, firings=None):
+    """Trajectory of sampled times (N,), states, applied flows (N,), torques and (with
+    thrusters) which ones fired at each sample."""
+    now = list(sim.rcs.firing) if sim.rcs is not None else None
+    out = []
+    for i, (ti, y, r, u) in enumerate(zip(t, states, flows, controls)):
+        if now is not None and firings:
+            sim.rcs.firing = list(firings[i])
+        out.append(sample_of(sim, float(ti), tuple(float(c) for c in y), float(r), tuple(u)))
+    if now is not None:
+        sim.rcs.firing = now
+    return Trajectory.from_samples(out)
+
+
+def sample_of(sim, t, state, rate, control, euler=euler321_of_rows):
+    """Outputs for one state; plain floats throughout (see rotation.py for why). Without
+    effectors or an orbit the same lines take arrays for t, rate and each state component
+    (study/batch.py: many samples at once) with euler = euler321_of_rows_many."""
+    q = unit(state[:4])
+    omega, x = state[4:7], state[7]
+    i6, idot6, _ = sim._poly.at(x, rate)
+    inertia, inertia_rate, com = rows(i6), rows(idot6), rhs.com(sim, x)
+    internal = line = ZERO
+    kinetic_extra = potential = 0.0
+    mass = sim.total_mass
+    y = state[sim._eff:]
+    speeds = state[sim._wheel_at:sim._wheel_at + len(sim.wheel_names)]
+    angles = state[sim._wheel_at + len(sim.wheel_names):]
+    if not sim._fast:
+        inst = rhs.instant(sim, state, rate, 0.0)
+        sim._coupling.adjust(inst, y)
+        inertia, inertia_rate, com = rows(inst.inertia), rows(inst.inertia_rate), inst.com
+        mass = inst.mass
+        internal = sim._coupling.internal(inst, y)
+        if sim.line is not None:
+            line = tuple(rate * c for c in sim.line.lever(com))
+        if sim.slosh is not None:
+            kinetic_extra = sim.slosh.kinetic(inst, y)
+            potential = sim.slosh.potential(x, y)
+        if sim.wheels is not None:
+            kinetic_extra += sim.wheels.kinetic(inst, speeds)
+    h_body = times_vector(inertia, omega)
+    torques = {'mass_flow': tuple(-c for c in times_vector(inertia_rate, omega)),
+               'control': tuple(control)}
+    forces = {'mass_flow': ZERO, 'control': ZERO}
+    if sim.rcs is not None:
+        push, thrust, jet = sim.rcs.loads(inst)
+        torques.update(thrusters=thrust, jet_damping=jet)
+        forces.update(thrusters=push, jet_damping=ZERO)
+    r_nb = quat_rows(q)
+    shadow = 0.0
+    if sim.environment is not None:
+        position, velocity = tuple(state[8:11]), tuple(state[11:14])
+        env_forces, env_torques, shadow = sim.environment.evaluate(
+            t, position, velocity, r_nb, inertia, com, rhs.plumes(sim))
+        torques.update(env_torques)
+        forces.update(env_forces)
+        r_frame = transpose_times(lvlh_rows(position, velocity), r_nb)
+    else:
+        position = velocity = ZERO
+        r_frame = r_nb
+    torques['total'] = tuple(sum(parts) for parts in zip(*torques.values()))
+    forces['total'] = tuple(sum(parts) for parts in zip(*forces.values()))
+    rotational = 0.5 * sum(w * h for w, h in zip(omega, h_body))
+    return Sample(
+        t=t, quaternion=q, omega=tuple(omega), euler_321=euler(r_frame),
+        mass=mass, com=com, inertia=inertia, fuel=sim._fuel_of(state),
+        flow_rate=rate, transferred=x, torques=torques, forces=forces,
+        angular_momentum=times_vector(r_nb, tuple(a + b for a, b in zip(h_body, internal))),
+        rotational_energy=rotational, kinetic_energy=rotational + kinetic_extra,
+        potential_energy=potential, line_momentum=line,
+        slosh=tuple(y[:sim.slosh.state_size]) if sim.slosh else (),
+        wheel_speed=tuple(speeds),
+        wheel_angle=tuple(math.remainder(a, 2.0 * math.pi) for a in angles),
+        wheel_torque=sim.wheels.applied(speeds) if sim.wheels else (),
+        position=position, velocity=velocity, in_shadow=float(shadow),
+        tank_names=sim.tank_names, slosh_labels=sim.slosh_labels,
+        wheel_names=sim.wheel_names,
+        euler_frame='lvlh' if sim.environment is not None else 'eci')
+
+
+def append(sim, samples, t, y, rate):
+    firing = tuple(sim.rcs.firing) if sim.rcs is not None else ()
+    for store, value in zip(samples, (t, y, rate, sim.control_torque, firing)):
+        store.append(value)
