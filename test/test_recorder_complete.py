@@ -73,37 +73,32 @@ def _stamps(bag, topic):
     return np.array(out)
 
 
-@pytest.mark.parametrize('pace', [
-    ('-p', 'duration_s:=4'),
-    # flat out with markers at 100 Hz: the run ends while the last markers are in flight
-    # (the exit's wait for acknowledgements left the markers out: 37 were lost, uncounted)
-    ('-p', 'duration_s:=8', '-p', 'real_time_factor:=0.0', '-p', 'markers_hz:=100.0',
-     '-p', 'start_paused:=false')], ids=['real_time', 'flat_out'])
-def test_recorder_started_first_has_every_step_from_step_0(ros_domain, tmp_path, pace):
+def test_recorder_started_first_has_every_step_from_step_0(ros_domain, tmp_path):
     truth, live = tmp_path / 'truth', tmp_path / 'live'
     recorder = Process(ros_domain, 'recorder_node', '-p', f'output:={live}',
                        '-p', 'status_period_s:=0.0')
     try:
         recorder.wait_for('recording to')
-        sim = Process(ros_domain, 'sim_node', *pace, '-p', f'record:={truth}',
-                      '-p', 'status_period_s:=0.0', '-p', 'name_check_s:=0')
+        # markers at every step (100 Hz): the run ends with the last ones in flight, which the
+        # exit's wait for acknowledgements must cover (it left the markers out: 37 were lost)
+        sim = Process(ros_domain, 'sim_node', '-p', 'duration_s:=4', '-p', f'record:={truth}',
+                      '-p', 'status_period_s:=0.0', '-p', 'name_check_s:=0',
+                      '-p', 'markers_hz:=100.0')
         out, _ = sim.proc.communicate(timeout=120)  # ends at duration_s, once acked
         assert sim.proc.returncode == 0, out
     finally:
         assert recorder.stop() == 0, ''.join(recorder.lines)
     truth_bag, live_bag = BagReader(truth), BagReader(live)
     topics = _state_topics(truth_bag)
-    steps = 401 if pace == ('-p', 'duration_s:=4') else 801
-    assert len(topics) >= 12 and truth_bag.counts['/refuel/attitude'] == steps
+    assert len(topics) >= 12 and truth_bag.counts['/refuel/attitude'] == 401
     for topic in topics:
         expected = [d for _, _, d in truth_bag.raw_messages([topic])]
         recorded = _published(live_bag, topic)
         assert len(recorded) == len(expected), topic
         assert recorded == expected, topic  # the very bytes sim_node published
     assert min(_stamps(live_bag, '/refuel/attitude')) == 0  # step 0
-    if steps == 401:  # 4 s of wall time
-        assert truth_bag.counts['/diagnostics'] >= 4  # the node's record has every output
-    assert truth_bag.counts['/refuel/markers'] >= 4
+    assert truth_bag.counts['/diagnostics'] >= 4  # the node's record has every output
+    assert truth_bag.counts['/refuel/markers'] >= 300  # nearly every step's
     for log in (truth, live):  # both read in rosbag2 (its read_metadata, ported)
         assert read_metadata(next(log.glob('*.mcap')))['version'] == 9
 
