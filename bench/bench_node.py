@@ -43,18 +43,20 @@ class TimedSimNode(SimNode):
         self.published_at = {}
         self.round_trips = []
 
-    def _advance(self):
+        torque = self.commands.torque  # the input rule a control_torque message goes to
+
+        def timed(frame_id, vector, stamp):
+            sent = self.published_at.pop(stamp, None)
+            if sent is not None:
+                self.round_trips.append(time.monotonic() - sent)
+            return torque(frame_id, vector, stamp)
+        self.commands.torque = timed
+
+    def advance(self):
         if self.rtf > 0.0:
             self.lateness.append(time.monotonic() - self._next_due())
-        super()._advance()
+        super().advance()
         self.published_at[self.commands.awaiting] = time.monotonic()
-
-    def _on_control_torque(self, msg):
-        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        sent = self.published_at.pop(ns, None)
-        if sent is not None:
-            self.round_trips.append(time.monotonic() - sent)
-        super()._on_control_torque(msg)
 
 
 def torque_free_scenario():

@@ -48,7 +48,7 @@ def test_recorder_keeps_every_message_byte_identical(ros_context, tmp_path):
     _spin_until(executor, lambda: all(t in recorder.subscribed for t in topics) and all(
         p.get_subscription_count() > 0 for p in sim.pubs.values()))
     sim.paused = False
-    sim._schedule_from_now()
+    sim.schedule_from_now()
     first = sim.steps
     _spin_until(executor, lambda: sim.steps >= first + 200, tick=sim.tick)
     sim.paused = True

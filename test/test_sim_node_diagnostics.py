@@ -84,7 +84,7 @@ def test_saturation_is_logged_and_counted(harness):
     pub = h.publisher(Vector3Stamped, 'refuel/control_torque')
     pub.publish(torque_msg('stack', 3.0, 0.0, 4.0))
     h.spin_until(lambda: h.node.commands.adjusted['torque_saturated'] == 1)
-    kinds = h.node._warn.last
+    kinds = h.node.warn.last
     assert 'torque_saturated' in kinds
     start = h.node.steps
     h.spin_until(lambda: h.node.steps > start + 1)

@@ -6,7 +6,6 @@ import traceback
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
 from ..errors import RefuelError, fold
@@ -67,60 +66,6 @@ def spin(node, stopping, period=0.1):
     executor.add_node(node)
     while not stopping():
         executor.spin_once(timeout_sec=period)
-
-
-def declare(node, name, default, descriptor):
-    """declare_parameter, where a double parameter also takes an integer (-p rate_hz:=100, a
-    launch argument 10, ros2 param set ... 5) as that number, and a wrong type or range is a
-    RefuelError naming the parameter."""
-    if isinstance(default, float) or (isinstance(default, list) and default
-                                      and all(isinstance(v, float) for v in default)):
-        _integer_override_as_double(node, name)
-        _accept_integers(node)
-    try:
-        return node.declare_parameter(name, default, descriptor)
-    except InvalidParameterTypeException as exc:
-        raise RefuelError(f'parameter {name} must be {_kind(default)} ({exc})') from None
-    except InvalidParameterValueException as exc:
-        raise RefuelError(f'parameter {name}: {exc}') from None
-
-
-def _kind(default):
-    return {bool: 'a boolean (true or false)', int: 'an integer', float: 'a number',
-            str: 'a string', list: 'a list'}.get(type(default), type(default).__name__)
-
-
-def _as_double(param):
-    """An INTEGER (INTEGER_ARRAY) Parameter as the same numbers in a DOUBLE (DOUBLE_ARRAY)
-    one; anything else unchanged."""
-    if param.type_ == Parameter.Type.INTEGER:
-        return Parameter(param.name, Parameter.Type.DOUBLE, float(param.value))
-    if param.type_ == Parameter.Type.INTEGER_ARRAY:
-        return Parameter(param.name, Parameter.Type.DOUBLE_ARRAY,
-                         [float(v) for v in param.value])
-    return param
-
-
-def _integer_override_as_double(node, name):
-    # rclpy reads overrides (-p, --params-file) typed as the YAML spelled them and refuses an
-    # integer for a double; it keeps them in _parameter_overrides, with no public setter.
-    override = node._parameter_overrides.get(name)
-    if override is not None:
-        node._parameter_overrides[name] = _as_double(override)
-
-
-def _accept_integers(node):
-    """Live sets (ros2 param set, SetParameters) of an integer to a double parameter become
-    that number as a double, before rclpy checks the type and the range."""
-    if getattr(node, '_refuel_integers_accepted', False):
-        return
-    node._refuel_integers_accepted = True
-
-    def as_doubles(params):
-        doubles = (Parameter.Type.DOUBLE, Parameter.Type.DOUBLE_ARRAY)
-        return [_as_double(p) if node.has_parameter(p.name)
-                and node.get_parameter(p.name).type_ in doubles else p for p in params]
-    node.add_pre_set_parameters_callback(as_doubles)
 
 
 def say(node, text, level='info'):

@@ -27,7 +27,7 @@ import numpy as np
 from rclpy.node import Node
 
 from geometry_msgs.msg import QuaternionStamped, Vector3Stamped
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from sensor_msgs.msg import Imu, JointState
 
 from ..control.gnc import PD_DEFAULTS, Gnc
@@ -39,12 +39,12 @@ from ..messages import (
     WHEELS)
 from ..scenario import DEFAULT_SCENARIO, load_scenario
 from ..sensors.suite import Schedule
-from .lifetime import CallbackGuard, declare, run_node, spin
+from .lifetime import CallbackGuard, run_node, spin
+from .parameters import declare_all, describe
 
 
 def _gain(text):
-    return ParameterDescriptor(description=text, floating_point_range=[
-        FloatingPointRange(from_value=0.0, to_value=GAIN_MAX, step=0.0)])
+    return describe(text, read_only=False, low=0.0, high=GAIN_MAX)
 
 
 GAIN_MAX = 1.0e9  # finite, non-negative gains: a negative kd pumps energy in
@@ -53,22 +53,16 @@ PARAMETERS = {
     'kp': (PD_DEFAULTS['kp'], _gain('N·m per rad (changeable live)')),
     'kd': (PD_DEFAULTS['kd'], _gain('N·m per rad/s (changeable live)')),
     'k_null': (PD_DEFAULTS['k_null'], _gain('wheel null-space momentum gain, 1/s')),
-    'hold_initial': (True, ParameterDescriptor(
-        description='hold the first attitude received (else target_xyzw)', read_only=True)),
-    'target_xyzw': ([0.0, 0.0, 0.0, 1.0], ParameterDescriptor(
-        description='target attitude of stack w.r.t. eci, x y z w', read_only=True)),
-    'actuator': ('torque', ParameterDescriptor(
-        description='torque (refuel/control_torque), wheels (refuel/wheel_cmd) or thrusters '
-        '(refuel/thruster_cmd)', read_only=True)),
-    'period_s': (0.01, ParameterDescriptor(
-        description="sim_node's step, 1 / rate_hz: the thrusters' pulse period",
-        read_only=True, floating_point_range=[FloatingPointRange(
-            from_value=1e-4, to_value=10.0, step=0.0)])),
-    'feedback': ('truth', ParameterDescriptor(
-        description='truth (refuel/attitude, angular_velocity) or sensors (refuel/imu, '
-        'star_tracker through the MEKF)', read_only=True)),
-    'scenario': (DEFAULT_SCENARIO, ParameterDescriptor(
-        description="sim_node's scenario (its wheels and sensors)", read_only=True)),
+    'hold_initial': (True, describe('hold the first attitude received (else target_xyzw)')),
+    'target_xyzw': ([0.0, 0.0, 0.0, 1.0], describe('target attitude of stack w.r.t. eci, '
+                                                   'x y z w')),
+    'actuator': ('torque', describe('torque (refuel/control_torque), wheels (refuel/wheel_cmd)'
+                                    ' or thrusters (refuel/thruster_cmd)')),
+    'period_s': (0.01, describe("sim_node's step, 1 / rate_hz: the thrusters' pulse period",
+                                low=1e-4, high=10.0)),
+    'feedback': ('truth', describe('truth (refuel/attitude, angular_velocity) or sensors '
+                                   '(refuel/imu, star_tracker through the MEKF)')),
+    'scenario': (DEFAULT_SCENARIO, describe("sim_node's scenario (its wheels and sensors)")),
 }
 TOPICS = (
     ('refuel/attitude', 'geometry_msgs/QuaternionStamped', 'in', 'q of stack w.r.t. eci '
@@ -95,9 +89,7 @@ class PdController(Node):
 
     def __init__(self, **kwargs):
         super().__init__('pd_controller', **kwargs)
-        for name, (default, descriptor) in PARAMETERS.items():
-            declare(self, name, default, descriptor)
-        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        p = declare_all(self, PARAMETERS)
         target = None if p['hold_initial'] else _unit_wxyz(p['target_xyzw'])
         scenario = load_scenario(p['scenario'])
         self._make_gnc = lambda: Gnc(scenario, p['actuator'], p['feedback'], p['kp'], p['kd'],

@@ -19,11 +19,11 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 
 from ..errors import LogWriteError, RefuelError
 from ..log.bag import BagWriter
-from .lifetime import declare, run_node, say, spin
+from .lifetime import run_node, say, spin
+from .parameters import declare_all, describe
 from .recording import offered_qos
 from .sequence import SequenceCheck
 from .types import RclpyTypes
@@ -31,26 +31,18 @@ from .types import RclpyTypes
 DEFAULT_TOPICS = ('/clock', '/diagnostics')  # plus every topic under refuel/ (namespaced)
 
 
-def _descriptor(text, read_only=True, low=None, high=None):
-    descriptor = ParameterDescriptor(description=text, read_only=read_only)
-    if low is not None:  # a range: rclpy refuses out-of-range, inf and nan at declaration
-        descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high,
-                                                              step=0.0)]
-    return descriptor
-
-
 PARAMETERS = {
-    'output': ('', _descriptor('log directory to create (required)')),
-    'topics': ([''], _descriptor('topics to record; empty: every refuel/* topic, /clock and '
-                                 '/diagnostics')),
-    'all_topics': (False, _descriptor('record every topic')),
-    'discovery_period_s': (0.25, _descriptor('wall seconds between graph scans for new '
-                                             'topics', low=0.001, high=3600.0)),
-    'flush_period_s': (1.0, _descriptor('wall seconds between chunk closes: the most a '
-                                        'SIGKILL can lose (0: by size only)',
-                                        low=0.0, high=3600.0)),
-    'status_period_s': (5.0, _descriptor('wall seconds between status lines (0: none)',
-                                         low=0.0, high=3600.0)),
+    'output': ('', describe('log directory to create (required)')),
+    'topics': ([''], describe('topics to record; empty: every refuel/* topic, /clock and '
+                              '/diagnostics')),
+    'all_topics': (False, describe('record every topic')),
+    'discovery_period_s': (0.25, describe('wall seconds between graph scans for new '
+                                          'topics', low=0.001, high=3600.0)),
+    'flush_period_s': (1.0, describe('wall seconds between chunk closes: the most a '
+                                     'SIGKILL can lose (0: by size only)',
+                                     low=0.0, high=3600.0)),
+    'status_period_s': (5.0, describe('wall seconds between status lines (0: none)',
+                                      low=0.0, high=3600.0)),
 }
 TOPICS = (
     ('refuel/*, /clock, /diagnostics', '(as published)', 'in', 'recorded raw, as offered'),
@@ -62,8 +54,7 @@ class RecorderNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('recorder_node', **kwargs)
-        for name, (default, descriptor) in PARAMETERS.items():
-            declare(self, name, default, descriptor)
+        declare_all(self, PARAMETERS)
         output = self.get_parameter('output').value
         if not output:
             raise RefuelError('recorder_node needs -p output:=<log directory>')

@@ -14,26 +14,22 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rosgraph_msgs.msg import Clock
 
 from ..errors import RefuelError
 from ..log import BagReader
 from ..messages import CLOCK
-from .lifetime import declare, run_node
+from .lifetime import run_node
+from .parameters import declare_all, describe
 from .types import RclpyTypes
 
 
-def _descriptor(text):
-    return ParameterDescriptor(description=text, read_only=True)
-
-
 PARAMETERS = {
-    'log': ('', _descriptor('log directory or .mcap file (required)')),
-    'rate': (1.0, _descriptor('replay speed factor, in [0.001, 1e6]')),
-    'loop': (False, _descriptor('start again at the end')),
-    'topics': ([''], _descriptor('topics to replay; empty: all')),
-    'remap': ([''], _descriptor('renames, each "/from:=/to"')),
+    'log': ('', describe('log directory or .mcap file (required)')),
+    'rate': (1.0, describe('replay speed factor, in [0.001, 1e6]')),
+    'loop': (False, describe('start again at the end')),
+    'topics': ([''], describe('topics to replay; empty: all')),
+    'remap': ([''], describe('renames, each "/from:=/to"')),
 }
 TOPICS = (
     ('(the log\'s topics)', '(as recorded)', 'out', 'recorded bytes and QoS, log timing'),
@@ -57,8 +53,7 @@ class ReplayNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('replay_node', **kwargs)
-        for name, (default, descriptor) in PARAMETERS.items():
-            declare(self, name, default, descriptor)
+        declare_all(self, PARAMETERS)
         path = self.get_parameter('log').value
         if not path:
             raise RefuelError('replay_node needs -p log:=<log directory>')
