@@ -63,7 +63,7 @@ def test_ns_moves_refuel_topics_and_services_but_not_clock_or_diagnostics(ros_co
         assert two.pubs['refuel/attitude'].topic_name == '/stack2/refuel/attitude'
         assert one.pubs['/clock'].topic_name == '/clock'
         assert '/clock' not in two.pubs  # publish_clock:=false: no publisher at all
-        assert one.diagnostics_pub.topic_name == two.diagnostics_pub.topic_name \
+        assert one.outputs.diagnostics_pub.topic_name == two.outputs.diagnostics_pub.topic_name \
             == '/diagnostics'
         assert one.status_name == 'refuel_ros: /stack1/sim_node'
         assert two.status_name == 'refuel_ros: /stack2/sim_node'
