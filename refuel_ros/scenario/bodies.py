@@ -1,0 +1,157 @@
+"""bodies: dry structures, their shapes, inertia, orientation and panels (plates)."""
+import math
+
+import numpy as np
+
+from ..dynamics.rotation import euler321_to_matrix, quat_to_matrix
+from .fields import AREA_PER_MASS_MAX, LENGTH_MAX, MASS_RANGE, REQUIRED, Section, SIZE_MIN, show
+from .model import AXES, Body, Panel, Shape, SHAPES
+
+
+# --------------------------------------------------------------------------- sections
+
+def read_shape(sec):
+    kind = sec.string('type', choices=SHAPES)
+    if kind == 'box':
+        size = sec.vector('size')
+        if min(size) < SIZE_MIN:
+            sec.fail(f'box edges must be >= {SIZE_MIN:g} m, got {list(size)}', 'size')
+        shape = Shape('box', size=size)
+    elif kind == 'cylinder':
+        axis = sec.string('axis', 'x', choices=tuple(AXES))
+        shape = Shape('cylinder', radius=sec.number('radius', low=SIZE_MIN, high=LENGTH_MAX,
+                                                    unit='m'),
+                      length=sec.number('length', low=SIZE_MIN, high=LENGTH_MAX, unit='m'),
+                      axis=AXES[axis])
+    else:
+        shape = Shape('point')
+    sec.done()
+    return shape
+
+
+def read_bodies(top):
+    bodies = []
+    for sec in top.items('bodies'):
+        name = sec.name('name')
+        if name in [b.name for b in bodies]:
+            sec.fail(f'duplicate body name {name!r}', 'name')
+        mass = sec.number('mass', low=MASS_RANGE[0], high=MASS_RANGE[1], unit='kg')
+        shape = read_shape(sec.section('shape'))
+        position = sec.vector('position')
+        specular, diffuse = read_optical(sec.section('optical', {}))
+        inertia = read_inertia(sec) if 'inertia' in sec.data else sec.raw('inertia', None)
+        orientation = read_orientation(sec.section('orientation', None))
+        panels = tuple(read_panel(p) for p in sec.items('panels')) if 'panels' in sec.data else ()
+        sec.raw('panels', None)
+        names = [p.name for p in panels]
+        if len(set(names)) != len(names):
+            sec.fail(f'duplicate panel name {next(n for n in names if names.count(n) > 1)!r}',
+                     'panels')
+        if largest_face(shape) > AREA_PER_MASS_MAX * mass:
+            sec.fail(f'{largest_face(shape):.3g} m² of face for {mass:g} kg is '
+                     f'{largest_face(shape) / mass:.3g} m²/kg; at most {AREA_PER_MASS_MAX:g} '
+                     'm²/kg (lighter than any sail: drag and radiation would tear it away)',
+                     'mass')
+        sec.done()
+        body = Body(name, mass, shape, position, specular, diffuse, inertia, orientation,
+                    panels)
+        bodies.append(body)
+    return tuple(bodies)
+
+
+def read_inertia(sec):
+    """[ixx, iyy, izz, ixy, ixz, iyz] kg·m²: a physical central inertia (positive definite,
+    principal moments obeying the triangle inequality)."""
+    value = sec.raw('inertia')
+    if not isinstance(value, list) or len(value) != 6:
+        sec.fail(f'must be [ixx, iyy, izz, ixy, ixz, iyz] in kg·m², got {show(value)}',
+                 'inertia')
+    inner = Section(dict(enumerate(value)), sec.where('inertia'), sec.source)
+    six = tuple(inner.number(i, low=-MASS_RANGE[1] * LENGTH_MAX ** 2,
+                             high=MASS_RANGE[1] * LENGTH_MAX ** 2, unit='kg·m²')
+                for i in range(6))
+    xx, yy, zz, xy, xz, yz = six
+    moments = np.linalg.eigvalsh(np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]))
+    scale = max(abs(moments).max(), 1e-300)
+    if moments[0] <= 1e-12 * scale or moments[2] > moments[0] + moments[1] + 1e-9 * scale:
+        sec.fail(f'principal moments {[float(f"{m:.6g}") for m in moments]} kg·m² are not a '
+                 'rigid body\'s (each must be positive and at most the sum of the other two)',
+                 'inertia')
+    return six
+
+
+def read_orientation(sec):
+    """Rotation shape axes -> stack axes from euler_321_deg (roll, pitch, yaw) or
+    quaternion_wxyz; None when absent."""
+    if sec is None:
+        return None
+    if ('euler_321_deg' in sec.data) == ('quaternion_wxyz' in sec.data):
+        sec.fail('give exactly one of euler_321_deg: [roll, pitch, yaw] or quaternion_wxyz: '
+                 '[w, x, y, z]')
+    if 'euler_321_deg' in sec.data:
+        angles = sec.vector('euler_321_deg', unit='deg', high=360.0)
+        rows = euler321_to_matrix(*(math.radians(a) for a in angles))
+    else:
+        value = sec.raw('quaternion_wxyz')
+        if not isinstance(value, list) or len(value) != 4:
+            sec.fail(f'must be [w, x, y, z], got {show(value)}', 'quaternion_wxyz')
+        inner = Section(dict(enumerate(value)), sec.where('quaternion_wxyz'), sec.source)
+        q = np.array([inner.number(i, low=-1e3, high=1e3) for i in range(4)])
+        if np.linalg.norm(q) < 1e-9:
+            sec.fail('must not be zero', 'quaternion_wxyz')
+        rows = quat_to_matrix(q / np.linalg.norm(q))
+    sec.done()
+    return tuple(tuple(float(c) for c in row) for row in np.asarray(rows))
+
+
+def unit_vector(sec, key, default=REQUIRED):
+    v = sec.vector(key, default, unit='direction', high=1e3)
+    length = math.sqrt(sum(c * c for c in v))
+    if length < 1e-9:
+        sec.fail('must not be zero', key)
+    return tuple(c / length for c in v)
+
+
+def read_panel(sec):
+    name = sec.name('name')
+    size = sec.raw('size')
+    if not isinstance(size, list) or len(size) != 2:
+        sec.fail(f'must be [a, b] in m, got {show(size)}', 'size')
+    inner = Section(dict(enumerate(size)), sec.where('size'), sec.source)
+    size = tuple(inner.number(i, low=SIZE_MIN, high=LENGTH_MAX, unit='m') for i in range(2))
+    normal = unit_vector(sec, 'normal')
+    axis = sec.vector('axis', None, unit='direction', high=1e3)
+    if axis is None:  # any in-plane direction: the stack axis least aligned with the normal
+        axis = tuple(float(i == int(np.argmin(np.abs(normal)))) for i in range(3))
+    axis = np.array(axis) - np.dot(axis, normal) * np.array(normal)
+    if np.linalg.norm(axis) < 1e-6:
+        sec.fail('must not be parallel to the normal', 'axis')
+    mass = sec.number('mass', low=MASS_RANGE[0], high=MASS_RANGE[1], unit='kg')
+    if size[0] * size[1] > AREA_PER_MASS_MAX * mass:
+        sec.fail(f'{size[0] * size[1]:.3g} m² for {mass:g} kg is more than '
+                 f'{AREA_PER_MASS_MAX:g} m²/kg', 'mass')
+    specular, diffuse = read_optical(sec.section('optical', {'specular': 0.05, 'diffuse': 0.2}))
+    panel = Panel(name, size, sec.vector('position'), normal,
+                  tuple((axis / np.linalg.norm(axis)).tolist()), mass, specular, diffuse)
+    sec.done()
+    return panel
+
+
+def largest_face(shape):
+    """Largest projected area (m²) of a body shape."""
+    if shape.kind == 'box':
+        a, b, _ = sorted(shape.size, reverse=True)
+        return a * b
+    if shape.kind == 'cylinder':
+        return max(2.0 * shape.radius * shape.length, math.pi * shape.radius ** 2)
+    return 0.0
+
+
+def read_optical(sec):
+    specular = sec.number('specular', 0.1, low=0.0, high=1.0)
+    diffuse = sec.number('diffuse', 0.5, low=0.0, high=1.0)
+    if specular + diffuse > 1.0:
+        sec.fail(f'specular + diffuse must be <= 1 (the rest is absorbed), got '
+                 f'{specular + diffuse:g}')
+    sec.done()
+    return specular, diffuse

@@ -1,0 +1,70 @@
+"""tanks: propellant at the tank centroids, fill, fluid model and slosh."""
+import numpy as np
+
+from .bodies import unit_vector
+from .fields import LENGTH_MAX, MASS_RANGE, Section, SIZE_MIN, show
+from .model import AXES, SloshSpec, Tank, TANK_MODELS
+
+
+def read_tanks(top, bodies):
+    tanks = []
+    by_name = {b.name: b for b in bodies}
+    for sec in top.items('tanks'):
+        name = sec.name('name')
+        if name in [t.name for t in tanks]:
+            sec.fail(f'duplicate tank name {name!r}', 'name')
+        body = sec.string('body')
+        if body not in by_name:
+            sec.fail(f'no body named {show(body)} (bodies: {", ".join(by_name)})', 'body')
+        model = sec.string('model', 'point', choices=TANK_MODELS)
+        if model == 'uniform':
+            position = sec.vector('position', by_name[body].position)
+            if position != by_name[body].position:
+                sec.fail('a uniform tank fills its body: its position must be the body\'s '
+                         f'{list(by_name[body].position)} (or omit it)', 'position')
+            if by_name[body].shape.kind == 'point':
+                sec.fail(f'a uniform tank needs a body with a shape; {body!r} is a point',
+                         'model')
+        else:
+            position = sec.vector('position')
+        radius = sec.number('radius', low=SIZE_MIN, high=LENGTH_MAX, unit='m') \
+            if model == 'sphere' else 0.0
+        capacity = sec.number('capacity', low=MASS_RANGE[0], high=MASS_RANGE[1], unit='kg')
+        fuel = sec.number('fuel', low=0.0, high=MASS_RANGE[1], unit='kg')
+        if fuel > capacity:
+            sec.fail(f'fuel {fuel:g} kg exceeds the capacity {capacity:g} kg', 'fuel')
+        slosh = read_slosh(sec.section('slosh', None))
+        sec.done()
+        tanks.append(Tank(name, body, position, capacity, fuel, model, radius, slosh))
+    return tuple(tanks)
+
+
+SLOSH_FREQUENCY_MAX = 100.0  # Hz: a fixed step must resolve it (rate_hz well above it)
+
+
+def read_slosh(sec):
+    """tanks[].slosh: {mass_fraction, frequency_hz, damping_ratio, axes}."""
+    if sec is None:
+        return None
+    fraction = sec.number('mass_fraction', low=0.0, low_open=True, high=0.999)
+    frequency = sec.number('frequency_hz', low=0.0, low_open=True, high=SLOSH_FREQUENCY_MAX,
+                           unit='Hz')
+    zeta = sec.number('damping_ratio', 0.0, low=0.0, high=10.0)
+    axes_raw = sec.raw('axes', ['y', 'z'])
+    if not isinstance(axes_raw, list) or not 1 <= len(axes_raw) <= 3:
+        sec.fail(f'must be a list of 1 to 3 axes (x, y, z or a unit vector), got '
+                 f'{show(axes_raw)}', 'axes')
+    axes, labels = [], []
+    inner = Section(dict(enumerate(axes_raw)), sec.where('axes'), sec.source)
+    for i, a in enumerate(axes_raw):
+        if isinstance(a, str) and a in AXES:
+            axes.append(tuple(float(j == AXES[a]) for j in range(3)))
+            labels.append(a)
+        else:
+            axes.append(unit_vector(inner, i))
+            labels.append(f'axis{i}')
+    gram = np.array(axes) @ np.array(axes).T
+    if np.abs(gram - np.eye(len(axes))).max() > 1e-6:
+        sec.fail('the axes must be mutually perpendicular', 'axes')
+    sec.done()
+    return SloshSpec(fraction, frequency, zeta, tuple(axes), tuple(labels))
