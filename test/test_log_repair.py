@@ -206,6 +206,23 @@ def test_a_temporary_file_left_by_a_killed_repair_is_removed_and_the_log_rebuilt
     assert _files(cut) == ['metadata.yaml', 'oe_0.mcap', 'oe_0.mcap.broken']
 
 
+def test_a_stale_metadata_yaml_is_written_again(complete_log, tmp_path):
+    """A repair whose last step (metadata.yaml) failed leaves the old yaml with the old
+    counts: run again, the yaml is written from the file (the helper's finding)."""
+    data = _mcap(complete_log).read_bytes()
+    cut = _copy(complete_log, tmp_path / 'cut', len(data) // 2)
+    (cut / 'metadata.yaml').write_bytes((complete_log / 'metadata.yaml').read_bytes())
+    (cut / '.metadata.yaml.tmp').write_text('half')
+    repair(cut)
+    (cut / 'metadata.yaml').write_bytes((complete_log / 'metadata.yaml').read_bytes())
+    result = repair(cut)
+    assert result.action == 'metadata'
+    import yaml
+    info = yaml.safe_load((cut / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['message_count'] == result.messages == len(_messages(_mcap(cut)))
+    assert not (cut / '.metadata.yaml.tmp').exists()
+
+
 def test_a_complete_log_without_metadata_yaml_gets_it_back(complete_log, tmp_path):
     """What a full disk while finalising leaves: the .mcap complete, metadata.yaml empty."""
     log = _copy(complete_log, tmp_path / 'full')
@@ -303,7 +320,12 @@ def test_a_decompression_bomb_is_refused_at_its_declared_size(tmp_path):
     with open(_mcap(tmp_path / 'bomb'), 'rb') as f:
         with pytest.raises(DamagedLog, match='declares 3221225472 bytes uncompressed'):
             list(records(f))
-    assert repair(tmp_path / 'bomb').messages == 1
+    # a bound of this reader is not damage: the file may be whole, so it is never replaced
+    before = _digest(_mcap(tmp_path / 'bomb'))
+    with pytest.raises(RefuelError, match='cannot be read past 1 messages.*nothing was changed'):
+        repair(tmp_path / 'bomb')
+    assert _files(tmp_path / 'bomb') == ['bomb_0.mcap']
+    assert _digest(_mcap(tmp_path / 'bomb')) == before
 
 
 @pytest.mark.process

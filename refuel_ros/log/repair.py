@@ -27,7 +27,7 @@ from mcap.records import Channel, Message, Metadata, Schema
 
 from ..errors import LogWriteError, RefuelError
 from .bag import ROSBAG2_RECORD, RUN_METADATA, BagWriter, load_yaml, write_metadata_yaml
-from .stream import DamagedLog, records
+from .stream import DamagedLog, OverLimit, records
 
 BROKEN = '.broken'
 _TEMP = '.repair-'  # .NAME.mcap.repair-PID.tmp
@@ -53,6 +53,7 @@ class _Scan:
     channels: int = 0
     complete: bool = False
     stop: str = ''
+    limited: bool = False  # stopped at this reader's bound, not at damage
 
 
 def repair(log):
@@ -69,6 +70,10 @@ def repair(log):
         raise RefuelError(f'{target}: no such file to repair')
     scans = [_scan(path) for path in copies]
     best = max(scans, key=lambda s: (s.channels > 0, s.messages))  # first of equals: oldest
+    limited = next((s for s in scans if s.limited), None)
+    if limited is not None:  # it may hold more than can be read here: never replace it
+        raise RefuelError(f'{limited.path}: cannot be read past {limited.messages} messages '
+                          f'({limited.stop}); nothing was changed')
     if best.channels == 0:
         raise RefuelError(f'{best.path}: nothing readable to recover '
                           f'({best.stop or "no channels"}); nothing was changed')
@@ -129,8 +134,9 @@ def _kept_index(path, target):
 
 def _remove_temporaries(log, target):
     """Files a killed repair left: never the only copy (the swap is the last step)."""
-    for path in log.glob(f'.{target.name}{_TEMP}*.tmp'):
-        path.unlink(missing_ok=True)
+    for path in [*log.glob(f'.{target.name}{_TEMP}*.tmp'), log / '.metadata.yaml.tmp']:
+        if path.is_file() and not path.is_symlink():
+            path.unlink(missing_ok=True)
 
 
 # ------------------------------------------------------------------------------ reading
@@ -150,6 +156,8 @@ def _scan(path):
                                          'which was never defined')
                     found.messages += 1
             found.complete = True
+        except OverLimit as exc:
+            found.stop, found.limited = str(exc), True
         except DamagedLog as exc:
             found.stop = str(exc)
     found.channels = len(channels)
@@ -253,7 +261,7 @@ def _sync_directory(path):
 def _complete(log, target, found):
     """A complete .mcap: only a missing or damaged metadata.yaml is written again, from the
     file's last rosbag2 record (what the writer wrote at close)."""
-    if _yaml_ok(log):
+    if _yaml_ok(log, target, found.messages):
         return Repaired('complete', found.messages, target)
     info = None
     with open(target, 'rb') as f:
@@ -279,8 +287,12 @@ def _old_yaml(log):
     return info if isinstance(info, dict) else None
 
 
-def _yaml_ok(log):
-    return _old_yaml(log) is not None
+def _yaml_ok(log, target, messages):
+    """metadata.yaml is there, names this file and counts its messages (a yaml left from
+    before a repair whose last step failed does not)."""
+    info = _old_yaml(log)
+    return info is not None and info.get('message_count') == messages and \
+        target.name in (info.get('relative_file_paths') or ())
 
 
 def _old_custom_data(log):

@@ -28,6 +28,10 @@ class DamagedLog(Exception):
     """The file stops being readable here (truncated, corrupt or over a bound)."""
 
 
+class OverLimit(DamagedLog):
+    """Reading stops at a bound of this reader, not at damage: the file may be whole."""
+
+
 def records(stream, limit=MAX_RECORD_BYTES):
     """Yield every record of the MCAP file open in binary stream, chunks broken up into
     their Schema, Channel and Message records. Raises DamagedLog where reading stops."""
@@ -72,8 +76,8 @@ def chunk_records(chunk, limit=MAX_RECORD_BYTES):
 def _inflate(chunk, limit):
     size = chunk.uncompressed_size
     if size > limit:
-        raise DamagedLog(f'a chunk declares {size} bytes uncompressed, more than the '
-                         f'{limit >> 20} MiB any chunk may hold here')
+        raise OverLimit(f'a chunk declares {size} bytes uncompressed, more than the '
+                        f'{limit >> 20} MiB any chunk may hold here')
     if chunk.compression == 'zstd':
         try:
             with zstandard.ZstdDecompressor().stream_reader(io.BytesIO(chunk.data)) as r:
@@ -83,8 +87,8 @@ def _inflate(chunk, limit):
     elif chunk.compression == '':
         data = chunk.data
     else:
-        raise DamagedLog(f'a chunk compressed with {chunk.compression!r}, which this reader '
-                         'does not take (zstd or none)')
+        raise OverLimit(f'a chunk compressed with {chunk.compression!r}, which this reader '
+                        'does not take (zstd or none)')
     if len(data) != size:
         raise DamagedLog(f'a chunk holds {len(data)} bytes, not the {size} it declares')
     if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
