@@ -182,7 +182,9 @@ def test_a_failure_while_the_recorder_finalises_is_an_error_and_exit_1(ros_domai
 def _assert_complete(log):
     bag = BagReader(log)  # complete: summary written, and metadata.yaml beside it
     assert (log / 'metadata.yaml').is_file()
-    assert bag.counts['/clock'] == bag.counts['/refuel/attitude'] > 10
+    # every step recorded whole: as many clocks as states (how many steps a loaded machine
+    # ran before the signal is not the point, so no wall-time count is assumed)
+    assert bag.counts['/clock'] == bag.counts['/refuel/attitude'] >= 1
 
 
 def test_a_huge_description_is_cut_short_in_the_start_line(ros_domain, tmp_path):
