@@ -61,14 +61,15 @@ def repair(log):
     log = Path(log)
     target = _target(log)
     _remove_temporaries(log, target)
+    found = {}  # path -> _Scan: the target is read once, not again among the copies
     if target.is_file() and not target.is_symlink():
-        found = _scan(target)
-        if found.complete:
-            return _complete(log, target, found)
+        found[target] = _scan(target)
+        if found[target].complete:
+            return _complete(log, target, found[target])
     copies = _copies(target)
     if not copies:
         raise RefuelError(f'{target}: no such file to repair')
-    scans = [_scan(path) for path in copies]
+    scans = [found.get(path) or _scan(path) for path in copies]
     best = max(scans, key=lambda s: (s.channels > 0, s.messages))  # first of equals: oldest
     limited = next((s for s in scans if s.limited), None)
     if limited is not None:  # it may hold more than can be read here: never replace it
