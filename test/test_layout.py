@@ -72,3 +72,15 @@ def test_the_packages_import_each_other_in_one_direction():
 def test_simulation_files_read_in_one_sitting():
     for path in (ROOT / 'simulation').glob('*.py'):
         assert len(path.read_text().splitlines()) <= 400, path.name
+
+
+def test_the_integrators_and_the_sampler_name_no_part():
+    """They ask the Coupling (dynamics/parts.py); only the composition (simulator.py) and a
+    part's own glue (thrusting.py) name a part."""
+    hub = ('rhs', 'fixed_step', 'adaptive', 'sampling', 'bounds', 'impulses', 'events',
+           'state')
+    for name in hub:
+        tree = ast.parse((ROOT / 'simulation' / f'{name}.py').read_text())
+        named = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)
+                 and n.attr in ('line', 'slosh', 'wheels', 'rcs', 'thrusters')}
+        assert not named, (name, named)

@@ -19,7 +19,7 @@ States: the propellant burned from each feeding tank (kg). The Simulator switche
 and off between integrator pieces; a switch steps ṁ_j and so h, and is applied as the impulse
 that keeps the momentum continuous (``feed_momentum``).
 """
-from ..dynamics.parts import Terms
+from ..dynamics.parts import StatePart, Terms
 from ..dynamics.vec import ZERO, add, cross, scale, sub
 
 G0 = 9.80665  # m/s², standard gravity (Isp in seconds)
@@ -40,14 +40,17 @@ def _axpy6(a, k, b):
     return tuple(p + k * q for p, q in zip(a, b))
 
 
-class Thrusters:
+class Thrusters(StatePart):
     """The scenario's RCS thrusters (scenario.RcsThruster), with what the Simulator tells them
     of the transfer (donor and receiver indices) and the mass model (tank centroids and unit
     inertias, stack)."""
 
+    name = 'rcs'
+
     def __init__(self, specs, tank_names, tank_position, tank_unit_inertia, flowing):
         from ..dynamics.eom import sym6
         self.specs = tuple(specs)
+        self.tank_names = tuple(tank_names)
         self.names = tuple(s.name for s in self.specs)
         tanks = sorted({tank_names.index(s.tank) for s in self.specs})
         self.tanks = tuple(tanks)  # feeding tank indices, the order of the states
@@ -62,9 +65,6 @@ class Thrusters:
                             sub(s.position, pos[tank_names.index(s.tank)])) for s in self.specs)
         self.firing = [False] * len(self.specs)
         self._cache = None
-
-    def initial_state(self):
-        return (0.0,) * self.state_size
 
     def tank_flows(self):
         """ṁ (kg/s) drawn from each feeding tank now."""
@@ -107,6 +107,30 @@ class Thrusters:
         self._cache = (com, com_rate)
 
     def loads(self, inst):
+        """({source: force N}, {source: torque N·m}), stack axes, about the adjusted COM."""
+        force, thrust, jet = self.pushes(inst)
+        return {'thrusters': force, 'jet_damping': ZERO}, \
+            {'thrusters': thrust, 'jet_damping': jet}
+
+    def plumes(self):
+        return tuple(s for s, on in zip(self.specs, self.firing) if on)
+
+    def reset(self):
+        self.firing = [False] * len(self.specs)
+
+    def mode(self):
+        return tuple(self.firing)
+
+    def set_mode(self, mode):
+        self.firing = list(mode)
+
+    def drawn(self, y):
+        return tuple(zip(self.tanks, y))
+
+    def labels(self):
+        return tuple(f'burned {self.tank_names[k]}' for k in self.tanks)
+
+    def pushes(self, inst):
         """(force N, thrust torque N·m, jet torque N·m), stack axes, about the adjusted COM."""
         com, com_rate = self._cache
         force = torque = jet = flux = ZERO
@@ -148,6 +172,3 @@ class Thrusters:
 
     def derivative(self, y, accelerations):
         return tuple(self.tank_flows())
-
-    def jumped(self, y, jumps):
-        return y

@@ -25,7 +25,7 @@ fraction of a revolution per minute of standstill.
 """
 import math
 
-from ..dynamics.parts import Terms
+from ..dynamics.parts import StatePart, Terms
 from ..dynamics.vec import ZERO
 
 TAPER = 0.01  # of max_speed: the band below it over which the accelerating torque fades out
@@ -68,10 +68,13 @@ def motor_torque(command, speed, max_torque, max_speed):
     return u
 
 
-class ReactionWheels:
+class ReactionWheels(StatePart):
     """The stack's reaction wheels: states Ω_i (rad/s, relative to the body) then the rotor
     angles θ_i (rad, θ̇ = Ω, for refuel/wheels' position), in scenario order; the motor
     command (N·m) is held between calls to ``command``. Methods take the states as y."""
+
+    name = 'wheels'
+    rotor = True
 
     def __init__(self, wheels):
         self.specs = tuple(wheels)
@@ -91,6 +94,9 @@ class ReactionWheels:
 
     def initial_state(self):
         return tuple(float(w.initial_speed) for w in self.specs) + (0.0,) * self.n
+
+    def reset(self):
+        self.command((0.0,) * self.n)
 
     def command(self, torques):
         """Hold motor torques (N·m per wheel, scenario order), clamped to ±max_torque;
@@ -116,9 +122,6 @@ class ReactionWheels:
                     u = u * room if room > 0.0 else 0.0
             out.append(u - coulomb * math.tanh(s / FRICTION_SPEED) - viscous * s)
         return out
-
-    def adjust(self, inst, y):
-        pass  # the rotors' mass and inertia are the bodies'
 
     def momentum(self, inst, y):
         hx = hy = hz = 0.0
@@ -170,6 +173,19 @@ class ReactionWheels:
 
     def jumped(self, y, jumps):
         return tuple(s + d for s, d in zip(y, jumps)) + tuple(y[self.n:])
+
+    def energy(self, inst, y):
+        return self.kinetic(inst, y), 0.0
+
+    def outputs(self, inst, y):
+        speeds = tuple(y[:self.n])
+        return {'wheel_speed': speeds,
+                'wheel_angle': tuple(math.remainder(a, 2.0 * math.pi) for a in y[self.n:]),
+                'wheel_torque': self.applied(speeds), 'wheel_names': self.names}
+
+    def labels(self):
+        return tuple(f'wheel {n} speed' for n in self.names) \
+            + tuple(f'wheel {n} angle' for n in self.names)
 
     def kinetic(self, inst, y):
         """Rotor energy beyond ½ ωᵀ I_C ω (J): Σ J Ω (e·ω) + ½ J Ω²."""

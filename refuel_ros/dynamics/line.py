@@ -1,6 +1,6 @@
 """The propellant flowing through the transfer line: a state part with no states of its own
 (its momentum follows from ṁ and the line's shape; docs/physics.md, the transfer line)."""
-from .parts import Terms
+from .parts import StatePart, Terms
 from .vec import ZERO, add as _add, cross, scale as _scale, sub as _sub
 
 
@@ -14,23 +14,17 @@ def line_moment(waypoints):
     return area, _sub(p[-1], p[0])
 
 
-class TransferLine:
+class TransferLine(StatePart):
     """Propellant flowing through the line from donor to receiver (no states).
 
     h = ṁ ∫_line (r − c) × dr = ṁ (A − c × ΔP): steady incompressible flow, independent of the
     pipe's area and density (PHYSICS.md §1.7). ḣ = m̈ (A − c × ΔP) − ṁ ċ × ΔP.
     """
 
-    state_size = 0
+    name = 'line'
 
     def __init__(self, waypoints):
         self.area, self.span = line_moment(waypoints)
-
-    def initial_state(self):
-        return ()
-
-    def adjust(self, inst, y):
-        pass
 
     def lever(self, com):
         """∫ (r − c) × dr (m²) for COM c."""
@@ -48,5 +42,5 @@ class TransferLine:
     def derivative(self, y, accelerations):
         return ()
 
-    def jumped(self, y, jumps):
-        return y
+    def outputs(self, inst, y):
+        return {'line_momentum': self.momentum(inst, y)}

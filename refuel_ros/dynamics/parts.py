@@ -19,14 +19,13 @@ its a_e. A step Δṁ of the flow is the same system integrated over an instant:
 [Δω, Δ rates] solves it against Δṁ times the m̈ columns (``Coupling.impulse``), which keeps
 R (I_C ω + Σ h_e) continuous. Derivation and assumptions: docs/physics.md.
 
-Every effector implements ``state_size``, ``initial_state()``, ``adjust(inst, y)`` (only those
-that move mass change the hub's COM and inertia), ``terms(inst, y)`` -> Terms and
-``derivative(y, accelerations)``.
-
-The parts themselves live one per module: the line (dynamics/line.py), slosh
-(dynamics/slosh.py), reaction wheels (actuators/wheels.py), RCS thrusters
-(actuators/thrusters.py). ``Coupling`` joins whatever list of parts a stack has; it knows
-none of them by name.
+Every part is a ``StatePart`` (below): the equations' methods (``adjust``, ``terms``,
+``derivative``, ``jumped``) and what the hub asks of any part for everything else (its loads,
+energy, outputs, bounds, the propellant it takes out of the stack). The parts themselves live
+one per module: the line (dynamics/line.py), slosh (dynamics/slosh.py), reaction wheels
+(actuators/wheels.py), RCS thrusters (actuators/thrusters.py). ``Coupling`` joins whatever
+list of parts a stack has, and the integrators and the sampler (simulation/) ask only the
+Coupling: neither knows a part by name.
 """
 from dataclasses import dataclass
 
@@ -81,6 +80,92 @@ class Instant:
 ZERO6 = (0.0,) * 6
 
 
+class StatePart:
+    """What every part offers the hub; the defaults are a part that does not do it.
+
+    The equations: ``state_size``, ``initial_state()`` and ``reset()`` (its inputs at t = 0);
+    ``adjust(inst, y)`` moves the hub's mass, COM and inertia for the part's states y (only
+    parts that move mass);
+    ``terms(inst, y)`` -> Terms; ``derivative(y, accelerations)`` -> ẏ; ``jumped(y, jumps)``
+    -> y after an impulse; ``momentum(inst, y)`` -> h (for outputs).
+
+    The rest, each read once per sample or per step:
+    ``loads(inst)`` -> ({source: force N}, {source: torque N·m}), stack axes, about the
+    adjusted COM: what the part pushes on the stack with (a thruster's thrust);
+    ``plumes()`` -> the thrusters firing now, for the environment's plume model;
+    ``energy(inst, y)`` -> (kinetic J beyond ½ ωᵀ I_C ω, potential J), None for none;
+    ``outputs(inst, y)`` -> {Sample field: value} (dynamics/output.py);
+    ``labels()`` -> a name per state, for messages; ``problem(y)`` -> why y is no longer in
+    the part's model, or None; ``drawn(y)`` -> [(tank index, kg)] the part took out of the
+    stack (an open system: propellant expelled); ``com_accel(inst, y, ydot)`` -> the part of
+    c̈ (m/s², stack axes) its accelerations make (for the accelerometer), None for none;
+    ``mode()`` / ``set_mode(m)``: a discrete state outside y (which thrusters fire), saved
+    with each sample so that outputs are computed later in the mode they had.
+
+    A *rotor* (``rotor = True``: constant mass properties, momentum along fixed axes) also
+    offers the gyrostat form (``spin_inertia``, ``gyrostat(ω, y)``, ``rates(ω̇, y, net)``):
+    when every part is a rotor the hub takes that cheaper, equal form (simulation/rhs.py).
+    """
+
+    name = 'part'
+    state_size = 0
+    rotor = False
+
+    def initial_state(self):
+        return (0.0,) * self.state_size
+
+    def reset(self):
+        """Back to the inputs of t = 0 (no command held, no thruster firing)."""
+
+    def adjust(self, inst, y):
+        pass
+
+    def momentum(self, inst, y):
+        return ZERO
+
+    def jumped(self, y, jumps):
+        return y
+
+    def loads(self, inst):
+        return {}, {}
+
+    def plumes(self):
+        return ()
+
+    def energy(self, inst, y):
+        return None  # or (kinetic, potential)
+
+    def outputs(self, inst, y):
+        return {}
+
+    def labels(self):
+        return tuple(f'{self.name} {i}' for i in range(self.state_size))
+
+    def problem(self, y):
+        return None
+
+    def drawn(self, y):
+        return ()
+
+    def com_accel(self, inst, y, ydot):
+        return None  # or a 3-tuple
+
+    def mode(self):
+        return ()
+
+    def set_mode(self, mode):
+        pass
+
+
+def total(vectors, start=None):
+    """Σ of 3-tuples (start + Σ when start is given); ZERO for none. Summed from the first
+    term, not from ZERO: x + 0.0 turns −0.0 into 0.0, and the outputs keep their bits."""
+    out = start
+    for v in vectors:
+        out = v if out is None else _add(out, v)
+    return ZERO if out is None else out
+
+
 @dataclass
 class Terms:
     """One effector's part of the coupled equations, already reduced to the hub's three rows
@@ -106,6 +191,71 @@ class Coupling:
 
     def split(self, y):
         return [y[a:b] for a, b in zip(self.offsets, self.offsets[1:])]
+
+    def span(self, part):
+        """(start, stop) of part's states within the parts' states."""
+        i = self.effectors.index(part)
+        return self.offsets[i], self.offsets[i + 1]
+
+    @property
+    def rotors(self):
+        """True when every part is a rotor (and there is one): the gyrostat form holds."""
+        return bool(self.effectors) and all(e.rotor for e in self.effectors)
+
+    def loads(self, inst):
+        """({source: force}, {source: torque}) of every part, in the parts' order."""
+        forces, torques = {}, {}
+        for e in self.effectors:
+            f, t = e.loads(inst)
+            forces.update(f)
+            torques.update(t)
+        return forces, torques
+
+    def plumes(self):
+        return sum((e.plumes() for e in self.effectors), ())
+
+    def energy(self, inst, y):
+        """(kinetic J beyond ½ ωᵀ I_C ω, potential J) of every part, at the adjusted inst."""
+        kinetic = potential = 0.0
+        for e, ye in zip(self.effectors, self.split(y)):
+            both = e.energy(inst, ye)
+            if both is not None:
+                kinetic, potential = kinetic + both[0], potential + both[1]
+        return kinetic, potential
+
+    def outputs(self, inst, y):
+        out = {}
+        for e, ye in zip(self.effectors, self.split(y)):
+            out.update(e.outputs(inst, ye))
+        return out
+
+    def labels(self):
+        return sum((tuple(e.labels()) for e in self.effectors), ())
+
+    def problem(self, y):
+        """The first part's reason its states left its model, or None."""
+        for e, ye in zip(self.effectors, self.split(y)):
+            problem = e.problem(ye)
+            if problem:
+                return problem
+        return None
+
+    def drawn(self, y):
+        """[(tank index, kg)] taken out of the stack by the parts."""
+        return [d for e, ye in zip(self.effectors, self.split(y)) for d in e.drawn(ye)]
+
+    def mode(self):
+        return tuple(e.mode() for e in self.effectors)
+
+    def set_mode(self, modes):
+        for e, m in zip(self.effectors, modes):
+            e.set_mode(m)
+
+    def com_accel(self, inst, y, ydot, start):
+        """start + Σ the parts' shares of c̈ (m/s², stack axes) for their state rates ydot."""
+        shares = (e.com_accel(inst, ye, de)
+                  for e, ye, de in zip(self.effectors, self.split(y), self.split(ydot)))
+        return total((a for a in shares if a is not None), start)
 
     def initial_state(self):
         return sum((e.initial_state() for e in self.effectors), ())

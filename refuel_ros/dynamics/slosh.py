@@ -1,8 +1,9 @@
 """Slosh: one spring-mass-damper per tank, a state part (docs/physics.md, slosh)."""
+import math
 from dataclasses import dataclass
 
 from .eom import inverse6, sym6
-from .parts import Terms, _lin6, sym_times
+from .parts import StatePart, Terms, _lin6, sym_times
 from .vec import ZERO, add as _add, cross, dot as _dot, scale as _scale
 
 
@@ -21,7 +22,7 @@ class SloshMass:
     reach: float = float('inf')
 
 
-class Slosh:
+class Slosh(StatePart):
     """Spring-mass-damper slosh (NASA SP-106; Basilisk's linearSpringMassDamper), one mass per
     tank moving along orthonormal axes through the tank centroid.
 
@@ -31,9 +32,14 @@ class Slosh:
     axis by axis in tank order (``owner`` maps an axis to its mass).
     """
 
+    name = 'slosh'
+
     def __init__(self, masses, fuel0, fuel_direction, tank_position, tank_unit_inertia,
-                 flowing, shift):
+                 flowing, shift, names=(), tank_names=()):
+        """names: a label per state axis ('tank.x'); tank_names: by tank index."""
         self.masses = tuple(masses)
+        self.names = tuple(names)
+        self.tank_names = tuple(tank_names)
         self.axes = tuple(tuple(float(c) for c in a) for m in self.masses for a in m.axes)
         self.owner = tuple(k for k, m in enumerate(self.masses) for _ in m.axes)
         self.n = len(self.owner)
@@ -61,9 +67,6 @@ class Slosh:
         # Σ m_k Ĵ_k = ja + x jb: the tank inertia the slosh masses do not take with them
         self._unit_sum = (_lin6(*zip(self._fuel0, self._unit)),
                           _lin6(*zip(self._per_flow, self._unit)))
-
-    def initial_state(self):
-        return (0.0,) * self.state_size
 
     def mass(self, x):
         """Slosh masses (kg) after x kg moved."""
@@ -310,7 +313,10 @@ class Slosh:
         """y after an impulse: the displacements stay, the rates jump."""
         return tuple(y[:self.n]) + tuple(a + b for a, b in zip(y[self.n:], jumps))
 
-    def com_accel(self, x, big_m, accelerations):
+    def com_accel(self, inst, y, ydot):
+        return self.com_accel_of(inst.x, inst.mass, ydot[self.n:])
+
+    def com_accel_of(self, x, big_m, accelerations):
         """Σ m_k s̈_k / M (m/s², stack axes): the part of c̈ the solve finds, for the slosh
         accelerations σ̈ (the rest is Instant.com_accel and its m̈ column)."""
         m = self.mass(x)
@@ -318,6 +324,28 @@ class Slosh:
         for k, (ex, ey, ez), a in zip(self.owner, self.axes, accelerations):
             ax, ay, az = ax + m[k] * a * ex, ay + m[k] * a * ey, az + m[k] * a * ez
         return (ax / big_m, ay / big_m, az / big_m)
+
+    def energy(self, inst, y):
+        return self.kinetic(inst, y), self.potential(inst.x, y)
+
+    def outputs(self, inst, y):
+        return {'slosh': tuple(y), 'slosh_labels': self.names}
+
+    def labels(self):
+        return tuple('slosh ' + label for label in self.names)
+
+    def problem(self, y):
+        """Why a mass has left its tank (the spring-mass model then no longer holds)."""
+        s, _ = self.displacements(y)
+        for (sx, sy, sz), mass in zip(s, self.masses):
+            far = math.sqrt(sx * sx + sy * sy + sz * sz)
+            if far > mass.reach:
+                tank = self.tank_names[mass.tank] if self.tank_names else mass.tank
+                return (f'the slosh mass of tank {tank!r} moved {far:.4g} m from the tank '
+                        f'centroid, out of the tank ({mass.reach:.4g} m): the spring-mass '
+                        'model no longer holds (a frequency too low for the rates, or a '
+                        'fixed step too long for the frequency)')
+        return None
 
     def potential(self, x, y):
         """Spring energy ½ Σ k σ² (J)."""

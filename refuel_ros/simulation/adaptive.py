@@ -6,7 +6,7 @@ from functools import partial
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import bounds, events as flow_events, rhs, sampling, thrusting
+from . import bounds, events as flow_events, rhs, sampling
 from .bounds import ARITHMETIC
 from .state import unit
 
@@ -31,7 +31,7 @@ def advance(sim, duration, sample_period, rtol=RTOL, atol=ATOL):
         rate, slope, ramp_end = sim.flow.segment(sim.t, sim.transferred)
         t_bound = sim.t + sim.limits.time_to_bound(rate, sim.transferred, slope)
         t_break = next((b for b in sim._breaks if b > sim.t), math.inf)
-        seg_end = min(times[-1], t_bound, t_break, ramp_end, thrusting.next_switch(sim))
+        seg_end = min(times[-1], t_bound, t_break, ramp_end, flow_events.next_switch(sim))
         # a sample at the instant the flow stops shows the flow after the stop, also
         # when it ends the run (a chunked run then equals one advance)
         last = seg_end >= times[-1] and t_bound > seg_end
@@ -40,7 +40,7 @@ def advance(sim, duration, sample_period, rtol=RTOL, atol=ATOL):
         integrate(sim, seg_end, (t0, rate, slope), times[mask], rtol, atol, samples)
         if t_bound <= seg_end:
             flow_events.stop_at_bound(sim, rate + slope * (sim.t - t0), sim.t)
-        thrusting.switches(sim)
+        flow_events.switches(sim)
         if last:
             break
     sim._clock = (sim.t, None, 0)

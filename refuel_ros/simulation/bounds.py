@@ -24,15 +24,13 @@ def finite_vector(value, what, size=3):
 
 def out_of_bounds(sim, state):
     """Why state is no spacecraft's (non-finite, spinning past OMEGA_LIMIT, orbit in the
-    ground or past ORBIT_RADIUS_MAX), or None. A few adds per step."""
+    ground or past ORBIT_RADIUS_MAX, a part's states out of its model), or None. A few adds
+    per step."""
     total = sum(state)
     if total - total != 0.0:  # NaN or inf somewhere (inf - inf is NaN)
         names = ['q_w', 'q_x', 'q_y', 'q_z', 'omega_x', 'omega_y', 'omega_z', 'transferred']
         names += ['r_x', 'r_y', 'r_z', 'v_x', 'v_y', 'v_z'][:sim._orbit_size]
-        names += [f'burned {sim.tank_names[k]}' for k in (sim.rcs.tanks if sim.rcs else ())]
-        names += ['slosh ' + label for label in sim.slosh_labels]
-        names += [f'wheel {n} speed' for n in sim.wheel_names]
-        names += [f'wheel {n} angle' for n in sim.wheel_names]
+        names += sim._coupling.labels()
         bad = [n for n, v in zip(names, state) if not math.isfinite(v)]
         return f'{", ".join(bad[:3])} not finite'
     w = max(abs(state[4]), abs(state[5]), abs(state[6]))
@@ -44,17 +42,7 @@ def out_of_bounds(sim, state):
             return f'the orbit reached the ground (|r| = {r / 1e3:.1f} km)'
         if r > ORBIT_RADIUS_MAX:
             return f'the orbit left for deep space (|r| = {r:.3g} m)'
-    if sim.slosh is not None:
-        s, _ = sim.slosh.displacements(state[sim._eff:])
-        for (sx, sy, sz), mass in zip(s, sim.slosh.masses):
-            far = math.sqrt(sx * sx + sy * sy + sz * sz)
-            if far > mass.reach:
-                return (f'the slosh mass of tank {sim.tank_names[mass.tank]!r} moved '
-                        f'{far:.4g} m from the tank centroid, out of the tank '
-                        f'({mass.reach:.4g} m): the spring-mass model no longer holds (a '
-                        'frequency too low for the rates, or a fixed step too long for the '
-                        'frequency)')
-    return None
+    return sim._coupling.problem(state[sim._eff:])
 
 
 def stop(problem, t):

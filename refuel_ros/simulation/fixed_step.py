@@ -4,7 +4,7 @@ import numpy as np
 
 from ..dynamics.eom import rk4_step
 from ..errors import InputError
-from . import bounds, events, rhs, sampling, thrusting
+from . import bounds, events, rhs, sampling
 from .bounds import ARITHMETIC
 from .state import axpy, unit
 
@@ -41,12 +41,12 @@ def step(sim, dt):
         while t_end - sim.t > 1e-12 * dt:
             rate, slope, seg_end = sim.flow.segment(sim.t, sim.transferred)
             t_hit = sim.limits.time_to_bound(rate, sim.transferred, slope)
-            h = min(t_end - sim.t, t_hit, seg_end - sim.t, thrusting.next_switch(sim) - sim.t)
+            h = min(t_end - sim.t, t_hit, seg_end - sim.t, events.next_switch(sim) - sim.t)
             rk4(sim, h, (sim.t, rate, slope))
             sim.t = t_end if h == t_end - sim.t else sim.t + h
             if t_hit <= h:
                 events.stop_at_bound(sim, rate + slope * h, sim.t)
-            thrusting.switches(sim)
+            events.switches(sim)
         sim.t = t_end
         sim._clock = (base, step_dt, k + 1)
         problem = bounds.out_of_bounds(sim, sim._state)

@@ -1,12 +1,13 @@
 """The right-hand side: d/dt of the stack's state at one instant.
 
 Three forms of one set of equations, chosen by what the stack holds: the thesis's rigid
-equations (eom.rates) when nothing moves inside and ṁ is constant; the gyrostat's when
-reaction wheels are the only part; else the coupled rows of every state part
+equations (eom.rates) when nothing moves inside and ṁ is constant; the gyrostat's when every
+part is a rotor (reaction wheels); else the coupled rows of every state part
 (dynamics/parts.py). Disturbance torques are evaluated at every stage, about the moving COM.
+Only the Coupling is asked: no part is named here.
 """
 from ..dynamics.eom import inverse6, quaternion_rate, rates
-from ..dynamics.parts import Instant
+from ..dynamics.parts import Instant, total
 from ..dynamics.rotation import quat_rows, times_vector
 from ..dynamics.vec import ZERO, add, sub
 from ..environment.orbit import gravity
@@ -39,7 +40,7 @@ def derivative(sim, t, state, xdot, env=None):
 
 def rhs(sim, t, state, mdot, slope, env=None):
     """d/dt of the state at flow ṁ and m̈ = slope: the rigid equations when nothing else
-    moves (the thesis's), the gyrostat's with wheels alone, else the coupled rows."""
+    moves (the thesis's), the gyrostat's with rotors alone, else the coupled rows."""
     if sim._fast and slope == 0.0:
         if sim.environment is not None:
             return derivative(sim, t, state, mdot, env)
@@ -51,22 +52,28 @@ def rhs(sim, t, state, mdot, slope, env=None):
 
 
 def gyrostat_derivative(sim, t, state, xdot, env=None):
-    """d/dt of the state when reaction wheels are the only effector and ṁ is constant:
-    the rigid ``rates`` with the rotors' spin inertia taken out of I_C and their momentum
-    and torques on the right-hand side (actuators/wheels.py). The same equations as
-    ``_coupled`` (test_wheels.py checks them equal) at less than half its cost."""
+    """d/dt of the state when rotors are the only parts and ṁ is constant: the rigid
+    ``rates`` with the rotors' spin inertia taken out of I_C and their momentum and torques
+    on the right-hand side (actuators/wheels.py). The same equations as ``coupled``
+    (test_wheels.py checks them equal) at less than half its cost."""
     x = state[7]
     inertia, inertia_dot, _ = sim._poly.at(x, xdot)
     torque, orbit = sim.control_torque, ()
     if sim.environment is not None:
         torque, _, orbit = env or environment(
             sim, t, state, quat_rows(unit(state[:4])), rows(inertia), com(sim, x))
-    y = state[sim._wheel_at:]
-    shift, net = sim.wheels.gyrostat(state[4:7], y)
-    torque = (torque[0] + shift[0], torque[1] + shift[1], torque[2] + shift[2])
-    free = inverse6(tuple(a - b for a, b in zip(inertia, sim.wheels.spin_inertia)))
-    body = rates(state, inertia, inertia_dot, free, torque)
-    return body + (xdot,) + orbit + sim.wheels.rates(body[4:7], y, net)
+    rotors = tuple(zip(sim._coupling.effectors, sim._coupling.split(state[sim._eff:])))
+    free, nets = inertia, []
+    for rotor, y in rotors:
+        shift, net = rotor.gyrostat(state[4:7], y)
+        torque = (torque[0] + shift[0], torque[1] + shift[1], torque[2] + shift[2])
+        free = tuple(a - b for a, b in zip(free, rotor.spin_inertia))
+        nets.append(net)
+    body = rates(state, inertia, inertia_dot, inverse6(free), torque)
+    out = body + (xdot,) + orbit
+    for (rotor, y), net in zip(rotors, nets):
+        out += rotor.rates(body[4:7], y, net)
+    return out
 
 
 def environment(sim, t, state, r_nb, inertia_rows, com, mass=None, push=ZERO):
@@ -87,10 +94,8 @@ def environment(sim, t, state, r_nb, inertia_rows, com, mass=None, push=ZERO):
 
 
 def plumes(sim):
-    """The RCS thrusters firing now (their plumes impinge with ``plume``)."""
-    if sim.rcs is None:
-        return ()
-    return tuple(s for s, on in zip(sim.rcs.specs, sim.rcs.firing) if on)
+    """The thrusters firing now (their plumes impinge with ``plume``)."""
+    return sim._coupling.plumes()
 
 
 def environment_of(sim, sample):
@@ -110,10 +115,8 @@ def coupled(sim, t, state, mdot, mddot, env=None):
     sim._coupling.adjust(inst, y)
     q = unit(state[:4])
     torque, orbit = sim.control_torque, ()
-    push = extra = ZERO
-    if sim.rcs is not None:
-        push, thrust, jet = sim.rcs.loads(inst)
-        extra = add(thrust, jet)
+    forces, torques = sim._coupling.loads(inst)
+    push, extra = total(forces.values()), total(torques.values())
     if env is not None:  # a Sample's torques: the thrusters' already in
         torque, force, orbit = env
     elif sim.environment is not None:

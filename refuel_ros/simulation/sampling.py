@@ -1,8 +1,9 @@
 """The output record: every derived quantity of one state (a Sample), a Trajectory of them,
-and what the sensors sense at a point of the structure."""
-import math
+and what the sensors sense at a point of the structure. The parts fill in their own outputs,
+loads and energy (dynamics/parts.py): none is named here."""
 
 from ..dynamics.output import Trajectory, Sample
+from ..dynamics.parts import total
 from ..dynamics.rotation import (
     euler321_of_rows, quat_rows, times_vector, transpose_times, transpose_times_vector)
 from ..dynamics.vec import ZERO, add, cross, norm, scale, sub
@@ -31,16 +32,14 @@ def sensor_truth(sim, point=ZERO, sample=None):
     if sim.environment is not None and sample is not None:
         env = rhs.environment_of(sim, sample)
     d = rhs.rhs(sim, t, s, rate, slope, env)
-    push = sim.rcs.loads(inst)[0] if sim.rcs is not None else ZERO
+    push = total(sim._coupling.loads(inst)[0].values())
     if sim.environment is not None:
         push = env[1] if env is not None else rhs.environment(
             sim, t, s, r_nb, rows(inst.inertia), inst.com, inst.mass, push)[1]
     w, w_dot = s[4:7], d[4:7]
     c_rate = inst.com_rate
     c_accel = add(inst.com_accel, scale(slope, inst.com_accel_m))
-    if sim.slosh is not None:
-        c_accel = add(c_accel, sim.slosh.com_accel(
-            s[7], inst.mass, d[sim._eff + sim.slosh.n:sim._wheel_at]))
+    c_accel = sim._coupling.com_accel(inst, s[sim._eff:], d[sim._eff:], c_accel)
     rho = sub(point, inst.com)
     force = add(add(cross(w_dot, rho), cross(w, cross(w, rho))),
                 scale(-1.0, add(scale(2.0, cross(w, c_rate)), c_accel)))
@@ -62,17 +61,16 @@ def sample(sim):
     return sample_of(sim, sim.t, sim._state, sim.flow_rate, sim.control_torque)
 
 
-def trajectory(sim, t, states, flows, controls, firings=None):
-    """Trajectory of sampled times (N,), states, applied flows (N,), torques and (with
-    thrusters) which ones fired at each sample."""
-    now = list(sim.rcs.firing) if sim.rcs is not None else None
+def trajectory(sim, t, states, flows, controls, modes=None):
+    """Trajectory of sampled times (N,), states, applied flows (N,), torques and the parts'
+    modes at each sample (which thrusters fired)."""
+    now = sim._coupling.mode()
     out = []
     for i, (ti, y, r, u) in enumerate(zip(t, states, flows, controls)):
-        if now is not None and firings:
-            sim.rcs.firing = list(firings[i])
+        if modes:
+            sim._coupling.set_mode(modes[i])
         out.append(sample_of(sim, float(ti), tuple(float(c) for c in y), float(r), tuple(u)))
-    if now is not None:
-        sim.rcs.firing = now
+    sim._coupling.set_mode(now)
     return Trajectory.from_samples(out)
 
 
@@ -84,33 +82,26 @@ def sample_of(sim, t, state, rate, control, euler=euler321_of_rows):
     omega, x = state[4:7], state[7]
     i6, idot6, _ = sim._poly.at(x, rate)
     inertia, inertia_rate, com = rows(i6), rows(idot6), rhs.com(sim, x)
-    internal = line = ZERO
+    internal = ZERO
     kinetic_extra = potential = 0.0
     mass = sim.total_mass
     y = state[sim._eff:]
-    speeds = state[sim._wheel_at:sim._wheel_at + len(sim.wheel_names)]
-    angles = state[sim._wheel_at + len(sim.wheel_names):]
+    torques = {'mass_flow': None, 'control': tuple(control)}
+    forces = {'mass_flow': ZERO, 'control': ZERO}
+    outputs = {}
     if not sim._fast:
         inst = rhs.instant(sim, state, rate, 0.0)
         sim._coupling.adjust(inst, y)
         inertia, inertia_rate, com = rows(inst.inertia), rows(inst.inertia_rate), inst.com
         mass = inst.mass
         internal = sim._coupling.internal(inst, y)
-        if sim.line is not None:
-            line = tuple(rate * c for c in sim.line.lever(com))
-        if sim.slosh is not None:
-            kinetic_extra = sim.slosh.kinetic(inst, y)
-            potential = sim.slosh.potential(x, y)
-        if sim.wheels is not None:
-            kinetic_extra += sim.wheels.kinetic(inst, speeds)
+        kinetic_extra, potential = sim._coupling.energy(inst, y)
+        outputs = sim._coupling.outputs(inst, y)
+        part_forces, part_torques = sim._coupling.loads(inst)
+        torques.update(part_torques)
+        forces.update(part_forces)
     h_body = times_vector(inertia, omega)
-    torques = {'mass_flow': tuple(-c for c in times_vector(inertia_rate, omega)),
-               'control': tuple(control)}
-    forces = {'mass_flow': ZERO, 'control': ZERO}
-    if sim.rcs is not None:
-        push, thrust, jet = sim.rcs.loads(inst)
-        torques.update(thrusters=thrust, jet_damping=jet)
-        forces.update(thrusters=push, jet_damping=ZERO)
+    torques['mass_flow'] = tuple(-c for c in times_vector(inertia_rate, omega))
     r_nb = quat_rows(q)
     shadow = 0.0
     if sim.environment is not None:
@@ -132,18 +123,12 @@ def sample_of(sim, t, state, rate, control, euler=euler321_of_rows):
         flow_rate=rate, transferred=x, torques=torques, forces=forces,
         angular_momentum=times_vector(r_nb, tuple(a + b for a, b in zip(h_body, internal))),
         rotational_energy=rotational, kinetic_energy=rotational + kinetic_extra,
-        potential_energy=potential, line_momentum=line,
-        slosh=tuple(y[:sim.slosh.state_size]) if sim.slosh else (),
-        wheel_speed=tuple(speeds),
-        wheel_angle=tuple(math.remainder(a, 2.0 * math.pi) for a in angles),
-        wheel_torque=sim.wheels.applied(speeds) if sim.wheels else (),
-        position=position, velocity=velocity, in_shadow=float(shadow),
-        tank_names=sim.tank_names, slosh_labels=sim.slosh_labels,
-        wheel_names=sim.wheel_names,
-        euler_frame='lvlh' if sim.environment is not None else 'eci')
+        potential_energy=potential, position=position, velocity=velocity,
+        in_shadow=float(shadow), tank_names=sim.tank_names,
+        euler_frame='lvlh' if sim.environment is not None else 'eci',
+        **{'line_momentum': ZERO, 'slosh': (), **outputs})
 
 
 def append(sim, samples, t, y, rate):
-    firing = tuple(sim.rcs.firing) if sim.rcs is not None else ()
-    for store, value in zip(samples, (t, y, rate, sim.control_torque, firing)):
+    for store, value in zip(samples, (t, y, rate, sim.control_torque, sim._coupling.mode())):
         store.append(value)

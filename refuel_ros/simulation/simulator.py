@@ -36,7 +36,7 @@ from ..dynamics.vec import ZERO, cross
 from ..environment.model import Environment
 from ..environment.orbit import elements_to_state, lvlh_to_eci
 from ..errors import InputError
-from . import adaptive, bounds, fixed_step, impulses, sampling, thrusting
+from . import adaptive, fixed_step, impulses, sampling, thrusting
 from .adaptive import ATOL, RTOL
 from .bounds import SLOSH_LIMIT, finite_vector
 
@@ -65,38 +65,36 @@ class Simulator:
                        - self.model.tank_position[donor]) / props.mass
         self._com_shift = tuple(self._shift.tolist())
         self.flow = FlowSchedule(self.limits, scenario.transfer.ramp_s)
-        self.line, self.slosh = self._effectors(scenario, fuel0, direction, (donor, receiver))
-        self.wheels = ReactionWheels(scenario.wheels) if scenario.wheels else None
-        self.wheel_names = self.wheels.names if self.wheels else ()
-        self.rcs = Thrusters(scenario.rcs, list(self.tank_names), self.model.tank_position,
-                             self.model.tank_unit_inertia, (donor, receiver)) \
-            if scenario.rcs else None
-        self.rcs_names = self.rcs.names if self.rcs else ()
-        # the thrusters first: the others' terms need the COM of what the burn leaves
-        self._coupling = Coupling(e for e in (self.rcs, self.slosh, self.line, self.wheels)
-                                  if e is not None)
-        self._fast = self.line is None and self.slosh is None and self.wheels is None \
-            and self.rcs is None
-        self._gyrostat = self.wheels is not None and self.line is None and self.slosh is None \
-            and self.rcs is None
+        self.parts = self.build_parts(fuel0, direction, (donor, receiver))
+        self._coupling = Coupling(self.parts)
+        self._switching = (thrusting,) if self.rcs else ()  # parts with switches in time
+        self._fast = not self.parts  # the thesis's rigid equations
+        self._gyrostat = self._coupling.rotors
         self._orbit_size = 6 if scenario.orbit else 0
-        self._eff = 8 + self._orbit_size  # effector states: burned propellant or slosh, wheels
-        self._wheel_at = self._eff + (self.slosh.state_size if self.slosh else 0) \
-            + (self.rcs.state_size if self.rcs else 0)
-        self.slosh_labels = slosh_labels(scenario) if self.slosh else ()
+        self._eff = 8 + self._orbit_size  # where the parts' states start
+        self.slosh_labels = self.slosh.names if self.slosh else ()
         self._breaks = sorted({t for th in scenario.thrusters for w in th.schedule for t in w})
         self.reset()
 
-    def _effectors(self, scenario, fuel0, direction, flowing):
-        """The line (None when h_rel ≡ 0: collinear, the thesis's case) and the slosh masses."""
-        line = TransferLine(transfer_path(scenario))
-        if not (any(line.lever(self._com0)) or any(cross(self._com_shift, line.span))
-                or scenario.rcs):  # a burn moves the COM off the line
-            line = None  # exactly zero at every fill: keep the thesis's equations bit for bit
+    def build_parts(self, fuel0, direction, flowing):
+        """The state parts the scenario has (dynamics/parts.py), in the order of their
+        states; a new part is one more line here. The thrusters come first: the others'
+        terms need the COM of what the burn leaves."""
+        scenario, model = self.scenario, self.model
+        self.rcs = Thrusters(scenario.rcs, list(self.tank_names), model.tank_position,
+                             model.tank_unit_inertia, flowing) if scenario.rcs else None
         masses = slosh_masses(scenario)
-        slosh = Slosh(masses, fuel0, direction, self.model.tank_position,
-                      self.model.tank_unit_inertia, flowing, self._shift) if masses else None
-        return line, slosh
+        self.slosh = Slosh(masses, fuel0, direction, model.tank_position,
+                           model.tank_unit_inertia, flowing, self._shift,
+                           slosh_labels(scenario), self.tank_names) if masses else None
+        self.line = TransferLine(transfer_path(scenario))
+        if not (any(self.line.lever(self._com0)) or any(cross(self._com_shift, self.line.span))
+                or scenario.rcs):  # a burn moves the COM off the line
+            self.line = None  # h_rel ≡ 0 at every fill: the thesis's equations bit for bit
+        self.wheels = ReactionWheels(scenario.wheels) if scenario.wheels else None
+        self.wheel_names = self.wheels.names if self.wheels else ()
+        self.rcs_names = self.rcs.names if self.rcs else ()
+        return tuple(p for p in (self.rcs, self.slosh, self.line, self.wheels) if p)
 
     # ----------------------------------------------------------------------------- state
 
@@ -120,8 +118,8 @@ class Simulator:
         self.t = 0.0
         self._clock = (0.0, None, 0)  # fixed steps: t = base + k·dt, not a running sum
         effector_state = self._coupling.initial_state()
-        if self.wheels is not None:
-            self.wheels.command((0.0,) * len(self.wheel_names))
+        for part in self.parts:
+            part.reset()
         self._state = tuple(matrix_to_quat(r_nb).tolist()) + tuple(omega.tolist()) + (0.0,) \
             + orbit_state + effector_state
         self.flow.reset(self.scenario.transfer.rate)
@@ -130,8 +128,6 @@ class Simulator:
         self.rcs_events = []  # (t, 'thruster tank rcs empty')
         self._offs = []  # (t, thruster index): when the firing thrusters stop
         self.firings = 0  # thruster firings commanded (one per thruster and command)
-        if self.rcs is not None:
-            self.rcs.firing = [False] * len(self.rcs_names)
         self.shadow_events = []  # (t, 'umbra entry' ...) located by adaptive runs
         self._side = {}  # shadow boundary -> +1 on the sunlit side, -1 beyond it
 
@@ -157,18 +153,21 @@ class Simulator:
 
     def _fuel_of(self, state):
         fuel = [f + state[7] * d for f, d in zip(self._fuel0, self._fuel_direction)]
-        if self.rcs is not None:
-            for k, b in zip(self.rcs.tanks, state[self._eff:self._eff + self.rcs.state_size]):
-                fuel[k] -= b
+        for k, b in self._coupling.drawn(state[self._eff:]):
+            fuel[k] -= b
         return tuple(fuel)
 
     @property
     def mass(self):
         """Total mass now (kg): less than at t = 0 by the propellant the thrusters burned."""
-        return self.total_mass - sum(self._burned(self._state))
+        return self.total_mass - sum(b for _, b in self._coupling.drawn(self._state[self._eff:]))
 
-    def _burned(self, state):
-        return state[self._eff:self._eff + self.rcs.state_size] if self.rcs else ()
+    def part_state(self, part, state=None):
+        """part's slice of state (the current one by default); () for an absent part."""
+        if part is None:
+            return ()
+        start, stop = self._coupling.span(part)
+        return (self._state if state is None else state)[self._eff + start:self._eff + stop]
 
     @property
     def flow_rate(self):
@@ -192,18 +191,17 @@ class Simulator:
     @property
     def slosh_state(self):
         """Slosh displacements (m) then rates (m/s), in the order of ``slosh_labels``."""
-        return np.array(self._state[self._eff:self._eff + self.slosh.state_size]
-                        if self.slosh else ())
+        return np.array(self.part_state(self.slosh))
 
     @property
     def wheel_speeds(self):
         """Wheel speeds relative to the body (rad/s), in the order of ``wheel_names``."""
-        return np.array(self._state[self._wheel_at:self._wheel_at + len(self.wheel_names)])
+        return np.array(self.part_state(self.wheels)[:len(self.wheel_names)])
 
     @property
     def wheel_angles(self):
         """Rotor angles (rad, relative to the body, unwrapped) since t = 0."""
-        return np.array(self._state[self._wheel_at + len(self.wheel_names):])
+        return np.array(self.part_state(self.wheels)[len(self.wheel_names):])
 
     def set_state(self, quaternion=None, omega=None, transferred=None, slosh=None,
                   wheel_speeds=None):
@@ -219,24 +217,27 @@ class Simulator:
         if not self.limits.low <= x <= self.limits.high:
             raise InputError(f'transferred mass {x} kg outside [{self.limits.low}, '
                              f'{self.limits.high}] kg')
-        effector = self._state[self._eff:self._wheel_at]
+        parts = self._state[self._eff:]
         if slosh is not None:
-            effector = finite_vector(slosh, 'slosh state', len(self.slosh_labels))
-            problem = bounds.out_of_bounds(self, self._state[:self._eff] + effector)
-            if problem or max(map(abs, effector), default=0.0) > SLOSH_LIMIT:
-                raise InputError(f'slosh state {list(effector)}: {problem or "too fast"}')
-        n = len(self.wheel_names)
-        speeds = self._state[self._wheel_at:]
+            values = finite_vector(slosh, 'slosh state', len(self.slosh_labels))
+            problem = self.slosh.problem(values)
+            if problem or max(map(abs, values), default=0.0) > SLOSH_LIMIT:
+                raise InputError(f'slosh state {list(values)}: {problem or "too fast"}')
+            parts = self._replaced(parts, self.slosh, values)
         if wheel_speeds is not None:
             speeds = finite_vector(wheel_speeds, 'wheel speeds', len(self.wheel_names))
             for spec, v in zip(self.scenario.wheels, speeds):
                 if abs(v) > spec.max_speed:
                     raise InputError(f'wheel {spec.name!r} speed {v:g} rad/s beyond its '
                                      f'max_speed {spec.max_speed:g} rad/s')
-            speeds = tuple(speeds) + self._state[self._wheel_at + n:]
-        effector += speeds
+            parts = self._replaced(parts, self.wheels, speeds)
         self._state = tuple((q / np.linalg.norm(q)).tolist()) + tuple(w) + (x,) \
-            + self._state[8:self._eff] + tuple(effector)
+            + self._state[8:self._eff] + tuple(parts)
+
+    def _replaced(self, parts, part, values):
+        """The parts' states with part's first len(values) states set to values."""
+        start, _ = self._coupling.span(part)
+        return parts[:start] + tuple(values) + parts[start + len(values):]
 
     # ----------------------------------------------------------------------------- inputs
 
@@ -315,7 +316,7 @@ class Simulator:
         """Outputs for one state (simulation/sampling.py; study/batch.py passes arrays)."""
         return sampling.sample_of(self, t, state, rate, control, **kwargs)
 
-    def trajectory(self, t, states, flows, controls, firings=None):
-        """Trajectory of sampled times (N,), states, applied flows (N,), torques and (with
-        thrusters) which ones fired at each sample."""
-        return sampling.trajectory(self, t, states, flows, controls, firings)
+    def trajectory(self, t, states, flows, controls, modes=None):
+        """Trajectory of sampled times (N,), states, applied flows (N,), torques and the
+        parts' modes (which thrusters fired) at each sample."""
+        return sampling.trajectory(self, t, states, flows, controls, modes)

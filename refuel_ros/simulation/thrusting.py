@@ -1,5 +1,6 @@
 """RCS thrusters firing: on-times, switches at their ends or when a tank runs dry, and the
-impulse each switch is (ṁ_j steps, and with it the feed lines' momentum)."""
+impulse each switch is (ṁ_j steps, and with it the feed lines' momentum). The integrators
+reach it through simulation/events.py (``next_switch``, ``switches``)."""
 import math
 
 from ..dynamics.vec import ZERO, add, cross, scale, sub
@@ -79,13 +80,14 @@ def switches(sim):
     while sim._offs and sim._offs[0][0] <= sim.t + 1e-12:
         firing[sim._offs.pop(0)[1]] = False
     fuel = sim.fuel
-    burned = list(sim._burned(sim._state))
+    burned = list(sim.part_state(sim.rcs))
     for i, (k, m) in enumerate(zip(sim.rcs.tanks, sim.rcs.tank_flows())):
         if m > 0.0 and fuel[k] <= 1e-12 * max(1.0, sim._fuel0[k]):
             burned[i] = sim._fuel0[k]
             firing = [f and sim.rcs.tank_of[j] != i for j, f in enumerate(firing)]
             sim.rcs_events.append((sim.t, f'thruster tank {sim.tank_names[k]!r} empty'))
-    n = sim.rcs.state_size
-    sim._state = sim._state[:sim._eff] + tuple(burned) + sim._state[sim._eff + n:]
+    start, stop = sim._coupling.span(sim.rcs)
+    at = sim._eff
+    sim._state = sim._state[:at + start] + tuple(burned) + sim._state[at + stop:]
     sim._offs = [(t, j) for t, j in sim._offs if firing[j]]
     switch(sim, firing)

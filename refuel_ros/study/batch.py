@@ -31,9 +31,8 @@ def unbatchable(sim, loop=None, step=None):
         return 'a fixed --step (the batch is adaptive)'
     if sim.environment is not None:
         return 'an orbit (the environment is not vectorised yet)'
-    if sim.line is not None or sim.slosh is not None or sim.wheels is not None \
-            or sim.rcs is not None:
-        return 'effectors (an off-axis line, slosh, wheels or thrusters)'
+    if sim.parts:
+        return 'parts moving inside (' + ', '.join(p.name for p in sim.parts) + ')'
     if sim.ramp_s > 0.0:
         return 'a flow ramp'
     if SensorSuite(sim.scenario.sensors).present:
