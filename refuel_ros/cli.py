@@ -100,6 +100,25 @@ def cmd_scenarios(args):
     return 0
 
 
+def cmd_scenario_schema(args):
+    from .scenario.schema import schema_text
+    sys.stdout.write(schema_text())
+    return 0
+
+
+def cmd_scenario_check(args):
+    """Load as a run does (the same messages); say what was read."""
+    from .scenario import load_scenario
+    sc = load_scenario(args.file)
+    parts = [f'{len(sc.bodies)} bodies', f'{len(sc.tanks)} tanks',
+             f'transfer {sc.transfer.source} -> {sc.transfer.target} at '
+             f'{sc.transfer.rate:g} kg/s', 'in orbit' if sc.orbit else 'no orbit']
+    parts += [f'{len(sc.wheels)} wheels'] if sc.wheels else []
+    parts += [f'{len(sc.rcs)} RCS thrusters'] if sc.rcs else []
+    print(f'{sc.source}: valid: {sc.name} ({", ".join(parts)})')
+    return 0
+
+
 def cmd_simulate(args):
     from .simulation import Simulator
     from .scenario import load_scenario
@@ -307,6 +326,13 @@ def build_parser():
     parser = argparse.ArgumentParser(prog='refuel', description=__doc__)
     sub = parser.add_subparsers(dest='command', required=True)
     sub.add_parser('scenarios', help='list the built-in scenarios').set_defaults(fn=cmd_scenarios)
+    scenario = sub.add_parser('scenario', help='the scenario format: its JSON Schema, checks')
+    scenario = scenario.add_subparsers(dest='scenario_command', required=True)
+    scenario.add_parser('schema', help='print the JSON Schema of scenario files (for editors)'
+                        ).set_defaults(fn=cmd_scenario_schema)
+    check = scenario.add_parser('check', help='validate a scenario file as a run would')
+    check.add_argument('file', help='scenario YAML file or built-in name')
+    check.set_defaults(fn=cmd_scenario_check)
     sim = sub.add_parser('simulate', help='run a scenario offline (no ROS) and write a log')
     sim.add_argument('scenario', nargs='?', default=None,
                      help='built-in name or path to a .yaml file (default: oe_astro_nextsat)')

@@ -47,7 +47,7 @@ def test_unknown_scenario_name_lists_the_choices():
         load_scenario('trmm_101')
 
 
-@pytest.mark.parametrize('edit, expected', [
+BAD_EDITS = [
     (lambda d: d['bodies'][1].update(mass=-3.0),
      r'bad.yaml: bodies\[1\].mass: must be in \[0.001, 1e\+07\] kg'),
     (lambda d: d['bodies'][0].update(colour='red'), r'bodies\[0\].colour: unknown key'),
@@ -64,14 +64,17 @@ def test_unknown_scenario_name_lists_the_choices():
     (lambda d: d.pop('orbit'), r'attitude.frame: frame lvlh needs an orbit'),
     (lambda d: d['attitude'].update(euler_321_deg=[0, 90, 0]), r'pitch must be within'),
     (lambda d: d['bodies'][0]['shape'].update(type='sphere'), r'shape.type: must be one of'),
-])
+]
+
+
+@pytest.mark.parametrize('edit, expected', BAD_EDITS)
 def test_bad_scenarios_name_file_key_and_problem(edit, expected):
     data = copy.deepcopy(_base())
     edit(data)
     assert __import__('re').search(expected, _error(data)), _error(data)
 
 
-@pytest.mark.parametrize('edit, expected', [
+BAD_ORBIT_EDITS = [
     (lambda d: d['orbit'].update(semi_major_axis=7e6), r'orbit: give exactly one of altitude'),
     (lambda d: d['orbit'].update(eccentricity=0.5), r'orbit.eccentricity: perigee altitude'),
     (lambda d: d['orbit'].update(epoch='yesterday'), r'orbit.epoch: must be an ISO 8601'),
@@ -86,7 +89,10 @@ def test_bad_scenarios_name_file_key_and_problem(edit, expected):
                                     'schedule': [[5, 1]]}]), r'thrusters\[0\].schedule'),
     (lambda d: d['environment'].update(drag={'cd': 2.2, 'cd_model': 'fancy'}),
      r'environment.drag.cd_model: must be one of constant, altitude'),
-])
+]
+
+
+@pytest.mark.parametrize('edit, expected', BAD_ORBIT_EDITS)
 def test_bad_orbit_environment_and_thruster_keys(edit, expected):
     data = copy.deepcopy(_base())
     edit(data)

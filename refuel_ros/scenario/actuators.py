@@ -1,10 +1,43 @@
 """actuators: reaction wheels and RCS thrusters that burn propellant."""
+from . import spec
 from .bodies import unit_vector
 from .fields import THRUST_MAX, show
 from .model import RcsThruster, Wheel
 
 
 WHEEL_SPEED_MAX = 1e4  # rad/s (flywheels reach 6e3; momentum wheels 600)
+ISP_MAX = 1e4  # s (ion engines reach 5e3)
+ON_TIME_MAX = 10.0  # s, minimum impulse bit's on-time
+WHEEL = spec.Block({
+    'name': spec.name(),
+    'axis': spec.direction(doc='spin axis (stack axes)'),
+    'inertia': spec.number(low=0.0, low_open=True, high=1e3, unit='kg·m²',
+                           doc="kg·m², the rotor's about its axis"),
+    'max_torque': spec.number(low=0.0, low_open=True, high=1e4, unit='N·m'),
+    'max_speed': spec.number(low=0.0, low_open=True, high=WHEEL_SPEED_MAX, unit='rad/s'),
+    'initial_speed': spec.number(0.0, low=-WHEEL_SPEED_MAX, high=WHEEL_SPEED_MAX,
+                                 unit='rad/s', doc='rad/s relative to the body, within '
+                                 '±max_speed'),
+    'friction': spec.Block({
+        'coulomb': spec.number(0.0, low=0.0, high=1e4, unit='N·m',
+                               doc='N·m, at most max_torque'),
+        'viscous': spec.number(0.0, low=0.0, high=1e3, unit='N·m·s/rad'),
+    }, optional=True),
+})
+RCS = spec.Block({
+    'name': spec.name(),
+    'body': spec.string(doc='a bodies[].name'),
+    'tank': spec.string(doc='a tanks[].name of its own (not the transfer\'s)'),
+    'position': spec.vector(),
+    'direction': spec.direction(doc='exhaust direction (stack axes)'),
+    'thrust': spec.number(low=0.0, low_open=True, high=THRUST_MAX, unit='N'),
+    'isp': spec.number(low=0.0, low_open=True, high=ISP_MAX, unit='s'),
+    'min_on_s': spec.number(0.0, low=0.0, high=ON_TIME_MAX, unit='s'),
+    'exponent': spec.number(5.0, low=0.0, high=50.0, doc='plume cosine exponent'),
+    'specular': spec.number(0.0, low=0.0, high=1.0),
+})
+ACTUATORS = spec.Block({'reaction_wheels': spec.Items(WHEEL, optional=True),
+                        'thrusters': spec.Items(RCS, optional=True)}, optional=True)
 
 
 def read_actuators(top, bodies, tanks, transfer):
@@ -15,18 +48,13 @@ def read_actuators(top, bodies, tanks, transfer):
     wheels = []
     for w in sec.items('reaction_wheels') if 'reaction_wheels' in sec.data else ():
         friction = w.section('friction', None)
-        max_torque = w.number('max_torque', low=0.0, low_open=True, high=1e4, unit='N·m')
-        max_speed = w.number('max_speed', low=0.0, low_open=True, high=WHEEL_SPEED_MAX,
-                             unit='rad/s')
-        wheel = Wheel(w.name('name'), unit_vector(w, 'axis'),
-                      w.number('inertia', low=0.0, low_open=True, high=1e3, unit='kg·m²'),
+        max_torque = w.get('max_torque')
+        max_speed = w.get('max_speed')
+        wheel = Wheel(w.get('name'), unit_vector(w, 'axis'), w.get('inertia'),
                       max_torque, max_speed,
-                      w.number('initial_speed', 0.0, low=-max_speed, high=max_speed,
-                               unit='rad/s'),
-                      friction.number('coulomb', 0.0, low=0.0, high=max_torque, unit='N·m')
-                      if friction else 0.0,
-                      friction.number('viscous', 0.0, low=0.0, high=1e3, unit='N·m·s/rad')
-                      if friction else 0.0)
+                      w.get('initial_speed', low=-max_speed, high=max_speed),
+                      friction.get('coulomb', high=max_torque) if friction else 0.0,
+                      friction.get('viscous') if friction else 0.0)
         if friction:
             friction.done()
         w.done()
@@ -44,20 +72,16 @@ def read_actuators(top, bodies, tanks, transfer):
     return tuple(wheels), rcs
 
 
-ISP_MAX = 1e4  # s (ion engines reach 5e3)
-ON_TIME_MAX = 10.0  # s, minimum impulse bit's on-time
-
-
 def read_rcs(sec, bodies, tanks, transfer):
     """actuators.thrusters: RCS thrusters that burn propellant from a tank of their own."""
     body_names = [b.name for b in bodies]
     tank_names = [t.name for t in tanks]
     out = []
     for th in sec.items('thrusters'):
-        body = th.string('body')
+        body = th.get('body')
         if body not in body_names:
             th.fail(f'no body named {show(body)} (bodies: {", ".join(body_names)})', 'body')
-        tank = th.string('tank')
+        tank = th.get('tank')
         if tank not in tank_names:
             th.fail(f'no tank named {show(tank)} (tanks: {", ".join(tank_names)})', 'tank')
         if tank in (transfer.source, transfer.target):
@@ -67,12 +91,9 @@ def read_rcs(sec, bodies, tanks, transfer):
             th.fail('thrusters with slosh masses in the scenario are not supported yet',
                     'tank')
         thruster = RcsThruster(
-            th.name('name'), body, th.vector('position'), unit_vector(th, 'direction'),
-            th.number('thrust', low=0.0, low_open=True, high=THRUST_MAX, unit='N'),
-            th.number('isp', low=0.0, low_open=True, high=ISP_MAX, unit='s'), tank,
-            th.number('min_on_s', 0.0, low=0.0, high=ON_TIME_MAX, unit='s'),
-            th.number('exponent', 5.0, low=0.0, high=50.0),
-            th.number('specular', 0.0, low=0.0, high=1.0))
+            th.get('name'), body, th.get('position'), unit_vector(th, 'direction'),
+            th.get('thrust'), th.get('isp'), tank, th.get('min_on_s'), th.get('exponent'),
+            th.get('specular'))
         th.done()
         if thruster.name in [o.name for o in out]:
             th.fail(f'duplicate thruster name {thruster.name!r}', 'name')

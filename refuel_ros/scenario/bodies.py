@@ -4,24 +4,67 @@ import math
 import numpy as np
 
 from ..dynamics.rotation import euler321_to_matrix, quat_to_matrix
+from . import spec
 from .fields import AREA_PER_MASS_MAX, LENGTH_MAX, MASS_RANGE, REQUIRED, Section, SIZE_MIN, show
 from .model import AXES, Body, Panel, Shape, SHAPES
+
+SIZE = dict(low=SIZE_MIN, high=LENGTH_MAX, unit='m')
+MASS = dict(low=MASS_RANGE[0], high=MASS_RANGE[1], unit='kg')
+INERTIA_MAX = MASS_RANGE[1] * LENGTH_MAX ** 2
+SHAPE = spec.Variant({
+    'type': spec.string(choices=SHAPES),
+    'size': spec.Key('vector', unit='m', high=LENGTH_MAX,
+                     schema=spec.numbers(3, SIZE_MIN, LENGTH_MAX), doc='box edges (m)'),
+    'axis': spec.string('x', choices=tuple(AXES), doc="a cylinder's axis"),
+    'radius': spec.number(**SIZE),
+    'length': spec.number(**SIZE),
+}, by='type', cases={'box': (('size',), ('size',)),
+                     'cylinder': (('radius', 'length'), ('axis', 'radius', 'length')),
+                     'point': ((), ())})
+OPTICAL = spec.Block({
+    'specular': spec.number(0.1, low=0.0, high=1.0),
+    'diffuse': spec.number(0.5, low=0.0, high=1.0),
+}, optional=True, doc='fractions of the light reflected; specular + diffuse <= 1')
+ORIENTATION = spec.Block({
+    'euler_321_deg': spec.vector(spec.MAYBE, unit='deg', high=360.0),
+    'quaternion_wxyz': spec.raw(spec.numbers(4, -1e3, 1e3), spec.MAYBE),
+}, optional=True, rules=({'oneOf': [spec.present('euler_321_deg'),
+                                    spec.present('quaternion_wxyz')]},),
+    doc='shape axes -> stack axes: exactly one of euler_321_deg or quaternion_wxyz')
+PANEL = spec.Block({
+    'name': spec.name(),
+    'size': spec.raw(spec.numbers(2, SIZE_MIN, LENGTH_MAX), doc='[a, b] (m)'),
+    'normal': spec.direction(doc='front face normal (stack axes)'),
+    'axis': spec.direction(None, doc='along side a (stack axes), not along the normal'),
+    'mass': spec.number(**MASS),
+    'optical': OPTICAL,
+    'position': spec.vector(doc='centroid (m, stack)'),
+})
+BODY = spec.Block({
+    'name': spec.name(),
+    'mass': spec.number(**MASS),
+    'shape': SHAPE,
+    'position': spec.vector(doc='centroid (m, stack)'),
+    'optical': OPTICAL,
+    'inertia': spec.raw(spec.numbers(6, -INERTIA_MAX, INERTIA_MAX), None,
+                        doc='[ixx, iyy, izz, ixy, ixz, iyz] kg·m² about the centroid'),
+    'orientation': ORIENTATION,
+    'panels': spec.Items(PANEL, optional=True),
+})
 
 
 # --------------------------------------------------------------------------- sections
 
 def read_shape(sec):
-    kind = sec.string('type', choices=SHAPES)
+    kind = sec.get('type')
     if kind == 'box':
-        size = sec.vector('size')
+        size = sec.get('size')
         if min(size) < SIZE_MIN:
             sec.fail(f'box edges must be >= {SIZE_MIN:g} m, got {list(size)}', 'size')
         shape = Shape('box', size=size)
     elif kind == 'cylinder':
-        axis = sec.string('axis', 'x', choices=tuple(AXES))
-        shape = Shape('cylinder', radius=sec.number('radius', low=SIZE_MIN, high=LENGTH_MAX,
-                                                    unit='m'),
-                      length=sec.number('length', low=SIZE_MIN, high=LENGTH_MAX, unit='m'),
+        axis = sec.get('axis')
+        shape = Shape('cylinder', radius=sec.get('radius'), length=sec.get('length'),
                       axis=AXES[axis])
     else:
         shape = Shape('point')
@@ -32,14 +75,14 @@ def read_shape(sec):
 def read_bodies(top):
     bodies = []
     for sec in top.items('bodies'):
-        name = sec.name('name')
+        name = sec.get('name')
         if name in [b.name for b in bodies]:
             sec.fail(f'duplicate body name {name!r}', 'name')
-        mass = sec.number('mass', low=MASS_RANGE[0], high=MASS_RANGE[1], unit='kg')
+        mass = sec.get('mass')
         shape = read_shape(sec.section('shape'))
-        position = sec.vector('position')
+        position = sec.get('position')
         specular, diffuse = read_optical(sec.section('optical', {}))
-        inertia = read_inertia(sec) if 'inertia' in sec.data else sec.raw('inertia', None)
+        inertia = read_inertia(sec) if 'inertia' in sec.data else sec.get('inertia')
         orientation = read_orientation(sec.section('orientation', None))
         panels = tuple(read_panel(p) for p in sec.items('panels')) if 'panels' in sec.data else ()
         sec.raw('panels', None)
@@ -62,13 +105,12 @@ def read_bodies(top):
 def read_inertia(sec):
     """[ixx, iyy, izz, ixy, ixz, iyz] kg·m²: a physical central inertia (positive definite,
     principal moments obeying the triangle inequality)."""
-    value = sec.raw('inertia')
+    value = sec.get('inertia')
     if not isinstance(value, list) or len(value) != 6:
         sec.fail(f'must be [ixx, iyy, izz, ixy, ixz, iyz] in kg·m², got {show(value)}',
                  'inertia')
     inner = Section(dict(enumerate(value)), sec.where('inertia'), sec.source)
-    six = tuple(inner.number(i, low=-MASS_RANGE[1] * LENGTH_MAX ** 2,
-                             high=MASS_RANGE[1] * LENGTH_MAX ** 2, unit='kg·m²')
+    six = tuple(inner.number(i, low=-INERTIA_MAX, high=INERTIA_MAX, unit='kg·m²')
                 for i in range(6))
     xx, yy, zz, xy, xz, yz = six
     moments = np.linalg.eigvalsh(np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]))
@@ -89,10 +131,10 @@ def read_orientation(sec):
         sec.fail('give exactly one of euler_321_deg: [roll, pitch, yaw] or quaternion_wxyz: '
                  '[w, x, y, z]')
     if 'euler_321_deg' in sec.data:
-        angles = sec.vector('euler_321_deg', unit='deg', high=360.0)
+        angles = sec.get('euler_321_deg')
         rows = euler321_to_matrix(*(math.radians(a) for a in angles))
     else:
-        value = sec.raw('quaternion_wxyz')
+        value = sec.get('quaternion_wxyz')
         if not isinstance(value, list) or len(value) != 4:
             sec.fail(f'must be [w, x, y, z], got {show(value)}', 'quaternion_wxyz')
         inner = Section(dict(enumerate(value)), sec.where('quaternion_wxyz'), sec.source)
@@ -105,7 +147,7 @@ def read_orientation(sec):
 
 
 def unit_vector(sec, key, default=REQUIRED):
-    v = sec.vector(key, default, unit='direction', high=1e3)
+    v = spec.direction(default).read(sec, key)
     length = math.sqrt(sum(c * c for c in v))
     if length < 1e-9:
         sec.fail('must not be zero', key)
@@ -113,25 +155,25 @@ def unit_vector(sec, key, default=REQUIRED):
 
 
 def read_panel(sec):
-    name = sec.name('name')
-    size = sec.raw('size')
+    name = sec.get('name')
+    size = sec.get('size')
     if not isinstance(size, list) or len(size) != 2:
         sec.fail(f'must be [a, b] in m, got {show(size)}', 'size')
     inner = Section(dict(enumerate(size)), sec.where('size'), sec.source)
     size = tuple(inner.number(i, low=SIZE_MIN, high=LENGTH_MAX, unit='m') for i in range(2))
     normal = unit_vector(sec, 'normal')
-    axis = sec.vector('axis', None, unit='direction', high=1e3)
+    axis = sec.get('axis')
     if axis is None:  # any in-plane direction: the stack axis least aligned with the normal
         axis = tuple(float(i == int(np.argmin(np.abs(normal)))) for i in range(3))
     axis = np.array(axis) - np.dot(axis, normal) * np.array(normal)
     if np.linalg.norm(axis) < 1e-6:
         sec.fail('must not be parallel to the normal', 'axis')
-    mass = sec.number('mass', low=MASS_RANGE[0], high=MASS_RANGE[1], unit='kg')
+    mass = sec.get('mass')
     if size[0] * size[1] > AREA_PER_MASS_MAX * mass:
         sec.fail(f'{size[0] * size[1]:.3g} m² for {mass:g} kg is more than '
                  f'{AREA_PER_MASS_MAX:g} m²/kg', 'mass')
     specular, diffuse = read_optical(sec.section('optical', {'specular': 0.05, 'diffuse': 0.2}))
-    panel = Panel(name, size, sec.vector('position'), normal,
+    panel = Panel(name, size, sec.get('position'), normal,
                   tuple((axis / np.linalg.norm(axis)).tolist()), mass, specular, diffuse)
     sec.done()
     return panel
@@ -148,8 +190,8 @@ def largest_face(shape):
 
 
 def read_optical(sec):
-    specular = sec.number('specular', 0.1, low=0.0, high=1.0)
-    diffuse = sec.number('diffuse', 0.5, low=0.0, high=1.0)
+    specular = sec.get('specular')
+    diffuse = sec.get('diffuse')
     if specular + diffuse > 1.0:
         sec.fail(f'specular + diffuse must be <= 1 (the rest is absorbed), got '
                  f'{specular + diffuse:g}')

@@ -35,11 +35,13 @@ DEG_HINT = 'angles are given in degrees in keys ending in _deg'
 
 
 class Section:
-    """A mapping being read: remembers its key path and reports unused keys."""
+    """A mapping being read: remembers its key path and reports unused keys. spec: its
+    rules (spec.Block), read through ``get``; the sections and items under it get theirs."""
 
-    def __init__(self, data, path, source):
+    def __init__(self, data, path, source, spec=None):
         self.source = source
         self.path = path
+        self.spec = spec
         if not isinstance(data, dict):
             self.fail(f'must be a mapping of keys, got {type(data).__name__}')
         self.data = data
@@ -52,6 +54,11 @@ class Section:
 
     def fail(self, problem, key=None):
         raise ScenarioError(f'{self.source}: {self.where(key)}: {problem}')
+
+    def get(self, key, **override):
+        """key's value, read by the rule of this section's spec (override: a bound that
+        depends on another key, such as the rate within [min_rate, max_rate])."""
+        return self.spec.keys[key].read(self, key, **override)
 
     def raw(self, key, default=REQUIRED):
         self.used.add(key)
@@ -117,9 +124,15 @@ class Section:
 
     def section(self, key, default=REQUIRED):
         value = self.raw(key, default)
-        if value is None and default is not REQUIRED:
-            return None
-        return Section(value, self.where(key), self.source)
+        if value is None and default is not REQUIRED:  # an empty key: as if left out
+            if default is None:
+                return None
+            value = default
+        return Section(value, self.where(key), self.source, self._spec_of(key))
+
+    def _spec_of(self, key):
+        inner = self.spec.keys.get(key) if self.spec is not None else None
+        return getattr(inner, 'block', inner)
 
     def items(self, key):
         value = self.raw(key)
@@ -127,7 +140,9 @@ class Section:
             self.fail('must be a non-empty list', key)
         if len(value) > ITEMS_MAX:
             self.fail(f'at most {ITEMS_MAX} entries, got {len(value)}', key)
-        return [Section(v, f'{self.where(key)}[{i}]', self.source) for i, v in enumerate(value)]
+        spec = self._spec_of(key)
+        return [Section(v, f'{self.where(key)}[{i}]', self.source, spec)
+                for i, v in enumerate(value)]
 
     def done(self):
         unknown = [k for k in self.data if k not in self.used]

@@ -4,16 +4,33 @@ import re
 import yaml
 
 from ..errors import ScenarioError
-from .actuators import read_actuators
-from .bodies import read_bodies
+from . import spec
+from .actuators import ACTUATORS, read_actuators
+from .bodies import BODY, read_bodies
 from .checks import check_inertia
-from .environment import read_environment, read_thrusters
+from .environment import ENVIRONMENT, THRUSTER, read_environment, read_thrusters
 from .fields import FILE_MAX_BYTES, NODES_MAX, Section, SHOW_CHARS, show
 from .model import Scenario, VERSION
-from .orbit import read_attitude, read_orbit
-from .sensors import read_sensors
-from .tanks import read_tanks
-from .transfer import read_transfer
+from .orbit import ATTITUDE, ORBIT, read_attitude, read_orbit
+from .sensors import SENSORS, read_sensors
+from .tanks import TANK, read_tanks
+from .transfer import TRANSFER, read_transfer
+
+# The whole file, section by section (scenario/schema.py writes its JSON Schema from this).
+SCENARIO = spec.Block({
+    'version': spec.raw({'const': VERSION}, doc='the format version'),
+    'name': spec.name(),
+    'description': spec.raw({'type': 'string'}, ''),
+    'bodies': spec.Items(BODY, doc='the dry structures, stack coordinates'),
+    'tanks': spec.Items(TANK),
+    'transfer': TRANSFER,
+    'orbit': ORBIT,
+    'attitude': ATTITUDE,
+    'environment': ENVIRONMENT,
+    'thrusters': spec.Items(THRUSTER, optional=True, doc='scheduled thrusters (plumes)'),
+    'actuators': ACTUATORS,
+    'sensors': SENSORS,
+})
 
 
 # --------------------------------------------------------------------------- loading
@@ -76,14 +93,14 @@ def scenario_data(text):
 
 def scenario_from_dict(data, source='<scenario>', text=None):
     """Validate a scenario given as a dictionary (as parsed from YAML)."""
-    top = Section(data, '', source)
-    version = top.raw('version')
+    top = Section(data, '', source, SCENARIO)
+    version = top.get('version')
     if type(version) is not int or version != VERSION:  # True == 1 in Python
         top.fail(f'unsupported version {show(version)}; this refuel_ros reads version '
                  f'{VERSION}',
                  'version')
-    name = top.name('name')
-    description = top.raw('description', '')
+    name = top.get('name')
+    description = top.get('description')
     if not isinstance(description, str):
         top.fail('must be a string', 'description')
     bodies = read_bodies(top)

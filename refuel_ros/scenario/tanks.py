@@ -1,24 +1,49 @@
 """tanks: propellant at the tank centroids, fill, fluid model and slosh."""
 import numpy as np
 
+from . import spec
 from .bodies import unit_vector
 from .fields import LENGTH_MAX, MASS_RANGE, Section, SIZE_MIN, show
 from .model import AXES, SloshSpec, Tank, TANK_MODELS
+
+SLOSH_FREQUENCY_MAX = 100.0  # Hz: a fixed step must resolve it (rate_hz well above it)
+SLOSH = spec.Block({
+    'mass_fraction': spec.number(low=0.0, low_open=True, high=0.999,
+                                 doc="the share of the tank's fuel that sloshes"),
+    'frequency_hz': spec.number(low=0.0, low_open=True, high=SLOSH_FREQUENCY_MAX, unit='Hz'),
+    'damping_ratio': spec.number(0.0, low=0.0, high=10.0),
+    'axes': spec.raw({'type': 'array', 'minItems': 1, 'maxItems': 3, 'items': {'anyOf': [
+        {'enum': list(AXES)}, spec.direction().json()]}}, ['y', 'z'],
+        doc='x, y, z or unit vectors, mutually perpendicular'),
+}, optional=True, doc='one spring-mass-damper per tank (docs/physics.md, slosh)')
+TANK = spec.Block({
+    'name': spec.name(),
+    'body': spec.string(doc='the body that carries it (a bodies[].name)'),
+    'model': spec.string('point', choices=TANK_MODELS),
+    'position': spec.vector(spec.MAYBE, doc="centroid (m, stack); a uniform tank's is its body's"),
+    'radius': spec.number(spec.MAYBE, low=SIZE_MIN, high=LENGTH_MAX, unit='m',
+                          doc='m, a sphere tank only'),
+    'capacity': spec.number(low=MASS_RANGE[0], high=MASS_RANGE[1], unit='kg'),
+    'fuel': spec.number(low=0.0, high=MASS_RANGE[1], unit='kg', doc='kg, at most capacity'),
+    'slosh': SLOSH,
+}, rules=({'if': spec.equals('model', 'sphere'), 'then': spec.present('radius'),
+           'else': {'not': spec.present('radius')}},
+          {'if': {'not': spec.equals('model', 'uniform')}, 'then': spec.present('position')}))
 
 
 def read_tanks(top, bodies):
     tanks = []
     by_name = {b.name: b for b in bodies}
     for sec in top.items('tanks'):
-        name = sec.name('name')
+        name = sec.get('name')
         if name in [t.name for t in tanks]:
             sec.fail(f'duplicate tank name {name!r}', 'name')
-        body = sec.string('body')
+        body = sec.get('body')
         if body not in by_name:
             sec.fail(f'no body named {show(body)} (bodies: {", ".join(by_name)})', 'body')
-        model = sec.string('model', 'point', choices=TANK_MODELS)
+        model = sec.get('model')
         if model == 'uniform':
-            position = sec.vector('position', by_name[body].position)
+            position = sec.get('position', default=by_name[body].position)
             if position != by_name[body].position:
                 sec.fail('a uniform tank fills its body: its position must be the body\'s '
                          f'{list(by_name[body].position)} (or omit it)', 'position')
@@ -26,11 +51,10 @@ def read_tanks(top, bodies):
                 sec.fail(f'a uniform tank needs a body with a shape; {body!r} is a point',
                          'model')
         else:
-            position = sec.vector('position')
-        radius = sec.number('radius', low=SIZE_MIN, high=LENGTH_MAX, unit='m') \
-            if model == 'sphere' else 0.0
-        capacity = sec.number('capacity', low=MASS_RANGE[0], high=MASS_RANGE[1], unit='kg')
-        fuel = sec.number('fuel', low=0.0, high=MASS_RANGE[1], unit='kg')
+            position = sec.get('position')
+        radius = sec.get('radius') if model == 'sphere' else 0.0
+        capacity = sec.get('capacity')
+        fuel = sec.get('fuel')
         if fuel > capacity:
             sec.fail(f'fuel {fuel:g} kg exceeds the capacity {capacity:g} kg', 'fuel')
         slosh = read_slosh(sec.section('slosh', None))
@@ -39,18 +63,14 @@ def read_tanks(top, bodies):
     return tuple(tanks)
 
 
-SLOSH_FREQUENCY_MAX = 100.0  # Hz: a fixed step must resolve it (rate_hz well above it)
-
-
 def read_slosh(sec):
     """tanks[].slosh: {mass_fraction, frequency_hz, damping_ratio, axes}."""
     if sec is None:
         return None
-    fraction = sec.number('mass_fraction', low=0.0, low_open=True, high=0.999)
-    frequency = sec.number('frequency_hz', low=0.0, low_open=True, high=SLOSH_FREQUENCY_MAX,
-                           unit='Hz')
-    zeta = sec.number('damping_ratio', 0.0, low=0.0, high=10.0)
-    axes_raw = sec.raw('axes', ['y', 'z'])
+    fraction = sec.get('mass_fraction')
+    frequency = sec.get('frequency_hz')
+    zeta = sec.get('damping_ratio')
+    axes_raw = sec.get('axes')
     if not isinstance(axes_raw, list) or not 1 <= len(axes_raw) <= 3:
         sec.fail(f'must be a list of 1 to 3 axes (x, y, z or a unit vector), got '
                  f'{show(axes_raw)}', 'axes')
