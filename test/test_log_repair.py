@@ -445,3 +445,65 @@ def test_the_stream_reader_checks_chunk_crcs(complete_log, tmp_path):
     with open(bad, 'rb') as f:
         with pytest.raises(DamagedLog, match='CRC'):
             list(records(f))
+
+
+def test_a_file_name_with_glob_characters_is_rebuilt_from_its_kept_copy(complete_log, tmp_path):
+    """'[' and '*' are a file name's, not a pattern's: the second repair finds the kept copy
+    (before, it saw none and refused with 'nothing readable')."""
+    data = _mcap(complete_log).read_bytes()
+    log = tmp_path / 'odd'
+    log.mkdir()
+    name = 'run[1]*_0.mcap'
+    (log / name).write_bytes(data[:len(data) * 2 // 3])
+    first = repair(log)
+    (log / name).write_bytes(data[:len(data) // 3])  # the rebuilt file damaged in turn
+    second = repair(log)
+    assert second.source.name == f'{name}.broken' and second.messages == first.messages
+    assert _files(log) == ['metadata.yaml', name, f'{name}.broken', f'{name}.broken.1']
+
+
+def test_a_fifo_for_metadata_yaml_does_not_block_the_repair(complete_log, tmp_path):
+    log = _copy(complete_log, tmp_path / 'fifo')
+    os.mkfifo(log / 'metadata.yaml')
+    assert repair(log).action == 'metadata'  # a FIFO is no metadata.yaml: written again
+    assert (log / 'metadata.yaml').is_file()
+
+
+def test_a_failed_swap_is_one_line_and_every_copy_stays(complete_log, tmp_path, monkeypatch):
+    """os.replace refused (a read-only file system, EXDEV): one RefuelError, the damaged
+    file under its name, no temporary left."""
+    data = _mcap(complete_log).read_bytes()
+    log = _copy(complete_log, tmp_path / 'ro', len(data) // 2)
+    before = _digest(_mcap(log))
+
+    def refuse(*args):
+        raise OSError(30, 'Read-only file system', str(args[1]))
+    monkeypatch.setattr(os, 'replace', refuse)
+    with pytest.raises(RefuelError, match='Read-only file system; the repair stopped and every '
+                       'copy of the log is still there'):
+        repair(log)
+    assert _digest(log / 'oe_0.mcap') == before
+    assert not [n for n in _files(log) if n.endswith('.tmp')]
+
+
+def test_odd_kept_names_and_foreign_custom_data_are_no_traceback(complete_log, tmp_path):
+    data = _mcap(complete_log).read_bytes()
+    log = _copy(complete_log, tmp_path / 'odd', len(data) // 2)
+    (log / 'oe_0.mcap.broken.²').write_bytes(b'not a kept copy of ours')  # '²'.isdigit()
+    assert repair(log).action == 'rebuilt'
+    assert (log / 'oe_0.mcap.broken.²').read_bytes() == b'not a kept copy of ours'
+    foreign = tmp_path / 'foreign'
+    foreign.mkdir()
+    from mcap.writer import Writer
+    from refuel_ros.log.bag import ROSBAG2_RECORD
+    with open(foreign / 'f_0.mcap', 'wb') as f:
+        w = Writer(f)
+        w.start('ros2', 'elsewhere')
+        channel = w.register_channel('/x', 'cdr', 0)
+        w.add_message(channel, 1, b'\x00\x01\x00\x00', 1)
+        w.add_metadata(ROSBAG2_RECORD, {'serialized_metadata': 'version: 9\ncustom_data: [1, 2]\n'})
+        w.finish()
+    assert repair(foreign).action == 'metadata'  # a list where a mapping belongs: dropped
+    import yaml
+    info = yaml.safe_load((foreign / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['version'] == 9 and info['custom_data'] == {}

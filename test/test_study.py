@@ -192,8 +192,10 @@ def test_dask_local_cluster_gives_the_local_table(tmp_path):
     assert len(rows) == 6 and float(rows[0]['attitude_dev_max_rad']) > 0.0
 
 
-def test_an_unreachable_scheduler_is_one_clear_line(tmp_path, capsys):
+def test_an_unreachable_scheduler_is_one_clear_line(tmp_path, capsys, monkeypatch):
     pytest.importorskip('distributed')
+    from refuel_ros.study import sweep
+    monkeypatch.setattr(sweep, 'CONNECT_TIMEOUT_S', 1)  # the refusal waits out the retries
     assert main(['sweep', 'centaur_10', '--duration', '5', '--out', str(tmp_path / 'x'),
                  '--scheduler', 'tcp://127.0.0.1:9']) == 2
     err = capsys.readouterr().err

@@ -165,7 +165,7 @@ def test_jet_damping_alone_decays_the_spin_as_the_closed_form():
 def test_a_tank_running_dry_stops_its_thrusters_at_the_exact_mass():
     sim = Simulator(stack(fuel=0.05))
     sim.fire((100.0, 100.0))
-    sim.advance(100.0, 10.0)
+    sim.advance(20.0, 10.0)  # dry at 6.9 s, on-times of 100 s
     assert sim.fuel[2] == 0.0 and sim.rcs.firing == [False, False]
     assert sim.rcs_events and "'rcs' empty" in sim.rcs_events[0][1]
     mdot = 10.0 / (220.0 * G0) + 5.0 / (200.0 * G0)

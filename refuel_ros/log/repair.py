@@ -20,6 +20,7 @@ twice, once to count what is readable and once to copy it.
 """
 import itertools
 import os
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -57,8 +58,19 @@ class _Scan:
 
 
 def repair(log):
-    """Repair the log directory log (see the module's text); returns a Repaired."""
+    """Repair the log directory log (see the module's text); returns a Repaired. A file
+    that cannot be read or written (permissions, a read-only file system, a directory where
+    a file was expected) is one RefuelError: every copy is still there, under its name."""
     log = Path(log)
+    try:
+        return _repair(log)
+    except OSError as exc:
+        where = exc.filename or log
+        raise RefuelError(f'{where}: {exc.strerror or exc}; the repair stopped and every copy '
+                          'of the log is still there') from None
+
+
+def _repair(log):
     target = _target(log)
     _remove_temporaries(log, target)
     found = {}  # path -> _Scan: the target is read once, not again among the copies
@@ -85,7 +97,11 @@ def repair(log):
     except BaseException:  # a full disk, a bad file, Ctrl-C: the copies stay as they were
         temp.unlink(missing_ok=True)
         raise
-    kept_as = _swap(temp, target)
+    try:
+        kept_as = _swap(temp, target)
+    except BaseException:
+        temp.unlink(missing_ok=True)
+        raise
     _write_yaml(log, writer.bag_info(), _old_custom_data(log))
     return Repaired('rebuilt', best.messages, best.path, kept_as)
 
@@ -109,19 +125,20 @@ def _target(log):
     if not log.is_dir():
         raise RefuelError(f'{log}: not a log directory (give the directory that holds '
                           'the .mcap file)')
-    files = sorted(p for p in log.glob('*.mcap') if not p.name.startswith('.'))
+    names = sorted(p.name for p in log.iterdir())  # not glob: a name may hold [ or *
+    files = [n for n in names if n.endswith('.mcap') and not n.startswith('.')]
     if files:
-        return files[0]
-    kept = sorted(log.glob(f'*.mcap{BROKEN}*'))
+        return log / files[0]
+    kept = [n for n in names if f'.mcap{BROKEN}' in n and not n.startswith('.')]
     if kept:
-        return log / kept[0].name[:kept[0].name.index(BROKEN)]
+        return log / kept[0][:kept[0].index(f'.mcap{BROKEN}') + len('.mcap')]
     raise RefuelError(f'{log}: no .mcap file to repair (give the log directory)')
 
 
 def _copies(target):
     """The kept copies (oldest first), then the file itself: the candidates to rebuild from."""
-    kept = [p for p in target.parent.glob(f'{target.name}{BROKEN}*') if _kept_index(p, target)
-            is not None]
+    kept = [p for p in target.parent.iterdir() if p.name.startswith(target.name + BROKEN)
+            and _kept_index(p, target) is not None]
     kept.sort(key=lambda p: _kept_index(p, target))
     return [p for p in kept + [target] if p.is_file() and not p.is_symlink()]
 
@@ -130,12 +147,15 @@ def _kept_index(path, target):
     suffix = path.name[len(target.name) + len(BROKEN):]
     if suffix == '':
         return 0
-    return int(suffix[1:]) if suffix[:1] == '.' and suffix[1:].isdigit() else None
+    n = suffix[1:]
+    return int(n) if suffix[:1] == '.' and n.isascii() and n.isdigit() else None  # not '²'
 
 
 def _remove_temporaries(log, target):
     """Files a killed repair left: never the only copy (the swap is the last step)."""
-    for path in [*log.glob(f'.{target.name}{_TEMP}*.tmp'), log / '.metadata.yaml.tmp']:
+    stale = [p for p in log.iterdir() if p.name.startswith(f'.{target.name}{_TEMP}')
+             and p.name.endswith('.tmp')]
+    for path in [*stale, log / '.metadata.yaml.tmp']:
         if path.is_file() and not path.is_symlink():
             path.unlink(missing_ok=True)
 
@@ -278,12 +298,21 @@ def _complete(log, target, found):
 
 
 def _old_yaml(log):
-    """rosbag2_bagfile_information of the metadata.yaml there, or None."""
+    """rosbag2_bagfile_information of the metadata.yaml there, or None (also when it is no
+    regular file: a FIFO would block the repair for ever)."""
     try:
-        with open(log / 'metadata.yaml', encoding='utf-8', errors='replace') as f:
+        fd = os.open(log / 'metadata.yaml', os.O_RDONLY | os.O_NONBLOCK)
+    except OSError:
+        return None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            return None
+        with os.fdopen(fd, encoding='utf-8', errors='replace', closefd=False) as f:
             value = load_yaml(f.read(_YAML_MAX + 1), _YAML_MAX)
     except OSError:
         return None
+    finally:
+        os.close(fd)
     info = value.get('rosbag2_bagfile_information') if isinstance(value, dict) else None
     return info if isinstance(info, dict) else None
 
@@ -304,7 +333,9 @@ def _old_custom_data(log):
 
 def _write_yaml(log, info, old_custom):
     custom = dict(old_custom)
-    custom.update(info.get('custom_data') or {})
+    new = info.get('custom_data')
+    if isinstance(new, dict):  # a foreign record may hold anything there
+        custom.update((str(k), str(v)) for k, v in new.items())
     info = dict(info, custom_data=custom)
     try:
         write_metadata_yaml(log, info)

@@ -25,6 +25,7 @@ WRITE_EVERY_S = 2.0  # the table is rewritten at most this often while runs fini
 WRITE_SHARE = 0.1  # ... and so that writing it takes at most this share of the time
 IN_FLIGHT = 2  # units per worker submitted ahead (a Ctrl-C has little to cancel)
 WORKERS_WAIT_S = 60.0  # a Dask cluster must have a worker within this
+CONNECT_TIMEOUT_S = 10  # s: distributed retries a refused connection until then
 PARENT_CHECK_S = 0.5  # how often a local worker looks whether the sweep is still there
 
 
@@ -246,7 +247,7 @@ def connect(address):
         raise RefuelError('--scheduler needs dask.distributed: pip install "dask[distributed]"'
                           ) from None
     try:
-        client = Client(address, timeout='10s')
+        client = Client(address, timeout=f'{CONNECT_TIMEOUT_S}s')
     except (OSError, TimeoutError, ValueError, TypeError) as exc:
         raise RefuelError(f'--scheduler {fold(address, 80)}: cannot connect '
                           f'({fold(str(exc), 160)})') from None
