@@ -501,7 +501,8 @@ def test_odd_kept_names_and_foreign_custom_data_are_no_traceback(complete_log, t
         w.start('ros2', 'elsewhere')
         channel = w.register_channel('/x', 'cdr', 0)
         w.add_message(channel, 1, b'\x00\x01\x00\x00', 1)
-        w.add_metadata(ROSBAG2_RECORD, {'serialized_metadata': 'version: 9\ncustom_data: [1, 2]\n'})
+        w.add_metadata(ROSBAG2_RECORD,
+                       {'serialized_metadata': 'version: 9\ncustom_data: [1, 2]\n'})
         w.finish()
     assert repair(foreign).action == 'metadata'  # a list where a mapping belongs: dropped
     import yaml
