@@ -39,11 +39,17 @@ def check_run(duration, rate_hz, step, rtol):
 
 
 def run_simulation(sim, duration, rate_hz, step, rtol, progress):
-    """Run sim for duration s in chunks (for progress); returns the joined Trajectory."""
+    """Run sim for duration s; returns the Trajectory. Adaptive: one advance, which tells
+    progress as it goes (restarting DOP853 in pieces cost 2 to 8 times the work); fixed
+    step: in chunks, which change nothing (each step lands on base + k·dt)."""
     from .dynamics.output import Trajectory
     check_run(duration, rate_hz, step, rtol)
     period = 1.0 / rate_hz
     samples = int(math.floor(duration * rate_hz + 1e-9))  # whole periods, then the rest
+    if not step:
+        tr = sim.advance(duration, period, rtol=rtol, progress=progress)
+        progress(samples, samples)
+        return tr
     chunks = min(100, max(1, samples))
     per_chunk = math.ceil(samples / chunks)
     parts = []
@@ -53,18 +59,13 @@ def run_simulation(sim, duration, rate_hz, step, rtol, progress):
     tail = rest > 1e-9 * max(1.0, duration)  # the run ends at duration, also between samples
     while done < samples:
         n = min(per_chunk, samples - done)
-        # chunk ends are absolute targets, so that 100 chunks end where one run would
-        target = start + (duration if done + n == samples and not tail else (done + n) * period)
-        if step:
-            part = sim.run_fixed(n * period, step, period)
-        else:
-            part = sim.advance(target - sim.t, period, rtol=rtol)
+        part = sim.run_fixed(n * period, step, period)
         parts.append(part if not parts else part.rows(1))
         done += n
         progress(done, samples)
     if tail:
         rest = start + duration - sim.t
-        part = sim.run_fixed(rest, step, rest) if step else sim.advance(rest, rest, rtol=rtol)
+        part = sim.run_fixed(rest, step, rest)
         parts.append(part if not parts else part.rows(1))
     return Trajectory.concatenate(parts) if parts else Trajectory.from_samples([sim.sample()])
 

@@ -36,17 +36,20 @@ def test_one_advance_over_the_full_transfer_keeps_momentum_to_1e_10(name):
 
 
 @pytest.mark.parametrize('name', ['oe_astro_nextsat', 'centaur_2p5', 'centaur_10_offaxis_line'])
-def test_adaptive_result_does_not_depend_on_chunking(name):
-    """One advance and the CLI's 100 chunks end in the same state to 1e-9."""
+def test_adaptive_result_does_not_depend_on_the_output_rate_or_progress(name):
+    """The CLI's run (100 samples, progress told as it goes) is one advance: it ends in the
+    same state, bit for bit, as one advance sampled only at its ends (the samples are the
+    solver's dense output, not restarts), and progress rises to the total."""
     one = Simulator(_torque_free(name))
     duration = 1.05 * one.limits.high / one.scenario.transfer.rate
     whole = one.advance(duration, duration)
-    chunked = run_simulation(Simulator(_torque_free(name)), duration, 100.0 / duration, None,
-                             RTOL, lambda done, total: None)
-    assert chunked.t[-1] == whole.t[-1]
-    scale = np.linalg.norm(whole.omega[-1])
-    assert np.linalg.norm(chunked.omega[-1] - whole.omega[-1]) <= 1e-9 * scale
-    assert np.abs(chunked.quaternion[-1] - whole.quaternion[-1]).max() <= 1e-9
+    told = []
+    sampled = run_simulation(Simulator(_torque_free(name)), duration, 100.0 / duration, None,
+                             RTOL, lambda done, total: told.append((done, total)))
+    assert sampled.t[-1] == whole.t[-1] and len(sampled) == 101
+    assert np.array_equal(sampled.omega[-1], whole.omega[-1])
+    assert np.array_equal(sampled.quaternion[-1], whole.quaternion[-1])
+    assert told[-1] == (100, 100) and [d for d, _ in told] == sorted(d for d, _ in told)
 
 
 @pytest.mark.parametrize('rate_hz', [3.0, 100.0, 300.0, 997.0])

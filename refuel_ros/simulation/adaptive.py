@@ -15,10 +15,13 @@ from .state import unit
 RTOL, ATOL = 1e-11, 1e-14
 
 
-def advance(sim, duration, sample_period, rtol=RTOL, atol=ATOL):
+def advance(sim, duration, sample_period, rtol=RTOL, atol=ATOL, progress=None):
     """Integrate adaptively (DOP853) for duration s and return the Trajectory sampled every
-    sample_period s from the current time (both ends included)."""
+    sample_period s from the current time (both ends included). progress(done, total) is
+    told the samples passed as the solve goes, from inside it: a run cut into pieces for its
+    progress restarted DOP853 at each piece (2 to 8 times the work)."""
     n = int(math.floor(duration / sample_period + 1e-9))
+    report = _Report(progress, sim.t, sample_period, n) if progress else None
     end = sim.t + duration
     times = sim.t + sample_period * np.arange(n + 1)
     if times[-1] < end - 1e-9:
@@ -37,7 +40,7 @@ def advance(sim, duration, sample_period, rtol=RTOL, atol=ATOL):
         last = seg_end >= times[-1] and t_bound > seg_end
         mask = (times >= sim.t) & ((times <= seg_end) if last else (times < seg_end))
         t0 = sim.t
-        integrate(sim, seg_end, (t0, rate, slope), times[mask], rtol, atol, samples)
+        integrate(sim, seg_end, (t0, rate, slope), times[mask], rtol, atol, samples, report)
         if t_bound <= seg_end:
             flow_events.stop_at_bound(sim, rate + slope * (sim.t - t0), sim.t)
         flow_events.switches(sim)
@@ -47,7 +50,7 @@ def advance(sim, duration, sample_period, rtol=RTOL, atol=ATOL):
     return sampling.trajectory(sim, *samples)
 
 
-def integrate(sim, t_end, seg, t_eval, rtol, atol, samples):
+def integrate(sim, t_end, seg, t_eval, rtol, atol, samples, report=None):
     """DOP853 from sim.t to t_end on one flow piece; appends samples at t_eval. Shadow
     boundaries are located as terminal events and the integration restarts there, so no
     step straddles a switch of the SRP."""
@@ -60,7 +63,8 @@ def integrate(sim, t_end, seg, t_eval, rtol, atol, samples):
     while sim.t < t_end:
         events = shadow_events(sim)
         grid = np.append(pending[pending < t_end], t_end)  # t_end last, requested or not
-        sol = solve_ivp(partial(ivp_rhs, sim), (sim.t, t_end), np.array(sim._state),
+        sol = solve_ivp(partial(ivp_rhs, sim, report=report), (sim.t, t_end),
+                        np.array(sim._state),
                         method='DOP853', t_eval=grid, rtol=rtol, atol=atol, args=(seg,),
                         events=events or None)
         if not sol.success:
@@ -100,7 +104,26 @@ def shadow_events(sim):
     return out
 
 
-def ivp_rhs(sim, t, y, seg):
+class _Report:
+    """Tells progress(done, total) the samples passed, every EVERY right-hand sides."""
+
+    EVERY = 2000
+
+    def __init__(self, progress, start, period, total):
+        self.progress, self.start, self.period, self.total = progress, start, period, total
+        self.calls = self.done = 0
+
+    def __call__(self, t):
+        self.calls += 1
+        if self.calls % self.EVERY == 0:  # a rejected step may have looked further ahead
+            done = int((t - self.start) / self.period)
+            self.done = max(self.done, min(self.total, done))
+            self.progress(self.done, self.total)
+
+
+def ivp_rhs(sim, t, y, seg, report=None):
+    if report is not None:
+        report(t)
     state = tuple(y.tolist())
     t0, rate, slope = seg
     mdot = rate + slope * (t - t0)

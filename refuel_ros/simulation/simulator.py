@@ -291,10 +291,11 @@ class Simulator:
         Successive steps of one dt land exactly on base + k·dt (simulation/fixed_step.py)."""
         fixed_step.step(self, dt)
 
-    def advance(self, duration, sample_period, rtol=RTOL, atol=ATOL):
+    def advance(self, duration, sample_period, rtol=RTOL, atol=ATOL, progress=None):
         """Integrate adaptively (DOP853) for duration s and return the Trajectory sampled every
-        sample_period s from the current time, both ends included (simulation/adaptive.py)."""
-        return adaptive.advance(self, duration, sample_period, rtol, atol)
+        sample_period s from the current time, both ends included; progress(done, total):
+        told the samples passed (simulation/adaptive.py)."""
+        return adaptive.advance(self, duration, sample_period, rtol, atol, progress)
 
     def run_fixed(self, duration, dt, sample_period):
         """Fixed-step RK4 for duration s; Trajectory sampled every sample_period s (a multiple
