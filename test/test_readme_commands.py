@@ -29,7 +29,7 @@ RULES = [
     (r'^export AMENT_PREFIX_PATH=.*$', r'\g<0>'),
     (r'^sim_node --help$', r'\g<0>'),
     (r'^\.venv/bin/refuel (scenarios|info .*|resim .*|plot .*|compare .*|export .*|'
-     r'replay .*|log repair .*)$', r'\g<0>'),
+     r'replay .*|log repair .*|scenario (check|schema) .*)$', r'\g<0>'),
     (r'^(\.venv/bin/refuel simulate trmm_100 --out .*)$', r'\1 --duration 200'),
     (r'^(\.venv/bin/refuel simulate .*)--duration 600(.*)$', r'\1--duration 3\2'),
     (r'^(\.venv/bin/refuel sweep .*)$', r'\1 --duration 20'),
