@@ -1,6 +1,9 @@
 """Exponential atmosphere (PHYSICS.md §3.2): Vallado Table 8-4 / Wertz, GMAT's 350 km fix."""
 import bisect
-import math
+
+import numpy as np
+
+from ..dynamics.generic import exp, is_scalar
 
 # (base altitude km, nominal density kg/m³, scale height km), 28 bands
 TABLE = (
@@ -15,11 +18,16 @@ TABLE = (
     (900, 5.245e-15, 181.05), (1000, 3.019e-15, 268.00),
 )
 _BASES = [row[0] * 1e3 for row in TABLE]
+_COLUMNS = tuple(np.array(c) for c in zip(*TABLE))  # for a batch: each band's row by index
 
 
 def density(altitude):
-    """Atmospheric density (kg/m³) at geometric altitude (m); 0 below 0 m is not modelled,
-    the first band is extrapolated there, and the top band above 1000 km."""
-    k = max(0, bisect.bisect_right(_BASES, altitude) - 1)
-    h0, rho0, scale = TABLE[k]
-    return rho0 * math.exp(-(altitude - h0 * 1e3) / (scale * 1e3))
+    """Atmospheric density (kg/m³) at geometric altitude (m, a float or an array of runs);
+    0 below 0 m is not modelled, the first band is extrapolated there, and the top band above
+    1000 km."""
+    if is_scalar(altitude):
+        h0, rho0, scale = TABLE[max(0, bisect.bisect_right(_BASES, altitude) - 1)]
+    else:
+        k = np.maximum(0, np.searchsorted(_BASES, altitude, side='right') - 1)
+        h0, rho0, scale = (c[k] for c in _COLUMNS)
+    return rho0 * exp(-(altitude - h0 * 1e3) / (scale * 1e3))

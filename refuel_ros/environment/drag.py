@@ -1,4 +1,5 @@
 """Atmospheric drag on the facet model (PHYSICS.md §3.2; NASA 42 AeroFrcTrq)."""
+from ..dynamics.generic import is_scalar, maximum, where
 from ..dynamics.vec import ZERO, cross, norm, sub
 
 
@@ -11,7 +12,8 @@ def drag_force_torque(density, v_rel, facets, com, cd):
     the torque is Σ (c_i − com) × F_i. (Loops are written out: this runs at every stage.)
     """
     speed = norm(v_rel)
-    if speed == 0.0 or density == 0.0:
+    one = is_scalar(speed)  # one run, or each argument an array of runs (study/batch.py)
+    if one and (speed == 0.0 or density == 0.0):
         return ZERO, ZERO
     vx, vy, vz = v_rel
     ux, uy, uz = vx / speed, vy / speed, vz / speed
@@ -20,14 +22,18 @@ def drag_force_torque(density, v_rel, facets, com, cd):
     for f in facets:
         nx, ny, nz = f.normal
         cos = nx * ux + ny * uy + nz * uz
-        if cos > 0.0:
-            a = f.area * cos
-            cx, cy, cz = f.centroid
-            area += a
-            mx, my, mz = mx + a * cx, my + a * cy, mz + a * cz
+        if one and cos <= 0.0:
+            continue  # the facet faces away from the flow
+        a = f.area * maximum(cos, 0.0)
+        cx, cy, cz = f.centroid
+        area += a
+        mx, my, mz = mx + a * cx, my + a * cy, mz + a * cz
     force = (q * area * vx, q * area * vy, q * area * vz)
-    if area == 0.0:
+    if one and area == 0.0:
         return force, ZERO
     # All facet forces are parallel to v: torque = (p_cp − com) × F, p_cp the area-weighted
     # centre of pressure (PHYSICS.md §3.2).
-    return force, cross(sub((mx / area, my / area, mz / area), com), force)
+    wet = area > 0.0
+    area = where(wet, area, 1.0)
+    torque = cross(sub((mx / area, my / area, mz / area), com), force)
+    return force, torque if one else tuple(where(wet, c, 0.0) for c in torque)

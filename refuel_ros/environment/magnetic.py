@@ -11,6 +11,8 @@ are left out (degrees of error over decades, far below the dipole model's own ~1
 """
 import math
 
+from ..dynamics.generic import cos, radians, sin, sqrt
+
 G10, G11, H11 = -29404.8e-9, -1450.9e-9, 4652.5e-9  # T (IGRF-13, 2020.0)
 R_REFERENCE = 6371.2e3  # m
 B0 = math.sqrt(G10 ** 2 + G11 ** 2 + H11 ** 2)  # T, field at the reference radius's equator
@@ -21,20 +23,20 @@ def gmst(jd):
     d = jd - 2451545.0
     t = d / 36525.0
     deg = 280.46061837 + 360.98564736629 * d + 0.000387933 * t * t - t ** 3 / 38710000.0
-    return math.radians(deg % 360.0)
+    return radians(deg % 360.0)
 
 
 def dipole_axis_eci(jd):
     """m̂ (unit, eci) of the Earth's dipole at Julian date jd."""
     x, y, z = G11 / B0, H11 / B0, G10 / B0
     theta = gmst(jd)
-    c, s = math.cos(theta), math.sin(theta)
+    c, s = cos(theta), sin(theta)
     return (c * x - s * y, s * x + c * y, z)
 
 
 def dipole_field(r, axis):
     """B (T, eci) at position r (m, eci) for the dipole axis m̂ (unit, eci)."""
-    d = math.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
+    d = sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
     u = (r[0] / d, r[1] / d, r[2] / d)
     scale = B0 * (R_REFERENCE / d) ** 3
     along = 3.0 * (axis[0] * u[0] + axis[1] * u[1] + axis[2] * u[2])

@@ -3,8 +3,14 @@
 ``Environment.evaluate`` returns every enabled source's force and torque in stack axes, the
 torques about the instantaneous COM (the lever arms move with the propellant, PHYSICS.md
 §1.10). Sources: gravity_gradient, drag, srp, plume, magnetic.
+
+The same code evaluates one run (floats) or a batch of runs at once (``Environment.stacked``:
+each number an (N,) array, dynamics/generic.py), so a batch cannot drift from its runs.
 """
+import dataclasses
 import math
+
+import numpy as np
 
 from .atmosphere import density
 from .drag import drag_force_torque
@@ -17,6 +23,7 @@ from .srp import srp_force_torque
 from .sun import (
     AU, SOLAR_PRESSURE_1AU, cone_angles, cylinder_boundary, in_shadow, julian_date,
     sun_position, sunlit_fraction)
+from ..dynamics.generic import maximum, minimum, sqrt, where
 from ..dynamics.vec import ZERO, add
 
 SOURCES = ('gravity_gradient', 'drag', 'srp', 'plume', 'magnetic')
@@ -25,7 +32,7 @@ SOURCES = ('gravity_gradient', 'drag', 'srp', 'plume', 'magnetic')
 def drag_coefficient(cd, model, altitude):
     """C_D: constant, or [P] PHYSICS.md §3.2's rise of +0.4 from 300 km to 600 km."""
     if model == 'altitude':
-        return cd + 0.4 * min(1.0, max(0.0, (altitude - 300e3) / 300e3))
+        return cd + 0.4 * minimum(1.0, maximum(0.0, (altitude - 300e3) / 300e3))
     return cd
 
 
@@ -42,6 +49,18 @@ class Environment:
         self.thrusters = scenario.thrusters
         self.shadow = env.shadow
         self.dipole = env.magnetic_dipole
+
+    @classmethod
+    def stacked(cls, environments):
+        """One Environment for runs whose scenarios differ only in numbers: each number is an
+        (N,) array, one element per run; what is not a number (the sources, the shadow and
+        drag models, the facets' bodies, the firing windows) must be the same, else
+        ValueError says which."""
+        first = environments[0]
+        out = object.__new__(cls)
+        for key, value in vars(first).items():
+            out.__dict__[key] = _stack(key, [vars(e)[key] for e in environments])
+        return out
 
     def sun(self, t):
         """Sun position (m, eci) at sim time t (s)."""
@@ -87,7 +106,7 @@ class Environment:
             torques['gravity_gradient'] = gravity_gradient_torque(MU_EARTH, _to_body(r_nb, r),
                                                                   inertia)
         if 'drag' in self.sources:
-            altitude = math.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2) - R_EARTH
+            altitude = sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2) - R_EARTH
             wind = (v[0] + OMEGA_EARTH * r[1], v[1] - OMEGA_EARTH * r[0], v[2])  # v − ω_E × r
             forces['drag'], torques['drag'] = drag_force_torque(
                 density(altitude), _to_body(r_nb, wind), self.facets, com,
@@ -96,11 +115,11 @@ class Environment:
             sun, distance = sun_position(self.epoch_jd + t / 86400.0)
             to_sun = tuple(distance * AU * s - p for s, p in zip(sun, r))
             if self.shadow == 'cylindrical':
-                lit = 0.0 if in_shadow(r, sun) else 1.0
+                lit = where(in_shadow(r, sun), 0.0, 1.0)
             else:
                 lit = sunlit_fraction(r, tuple(distance * AU * s for s in sun))
             shadow = 1.0 - lit
-            length = math.sqrt(sum(c * c for c in to_sun))
+            length = sqrt(sum(c * c for c in to_sun))
             pressure = lit * SOLAR_PRESSURE_1AU * (AU / length) ** 2
             forces['srp'], torques['srp'] = srp_force_torque(
                 pressure, _to_body(r_nb, tuple(c / length for c in to_sun)), self.facets, com)
@@ -116,6 +135,27 @@ class Environment:
             forces['magnetic'] = ZERO
             torques['magnetic'] = magnetic_torque(self.dipole, _to_body(r_nb, field))
         return forces, torques, shadow
+
+
+def _stack(key, values):
+    """values (one per run) as one: numbers as an (N,) array, tuples and records by field;
+    anything else must be equal in every run."""
+    first = values[0]
+    if isinstance(first, (float, int)) and not isinstance(first, bool):
+        return np.array(values, dtype=float)
+    if dataclasses.is_dataclass(first):
+        if len({type(v) for v in values}) != 1:
+            raise ValueError(f'{key} differs between the runs')
+        return dataclasses.replace(first, **{
+            f.name: _stack(f.name, [getattr(v, f.name) for v in values])
+            for f in dataclasses.fields(first)})
+    if isinstance(first, tuple) and key != 'schedule':
+        if len({len(v) for v in values}) != 1:
+            raise ValueError(f'{key}: the runs have different numbers of them')
+        return tuple(_stack(key, list(column)) for column in zip(*values))
+    if any(v != first for v in values[1:]):
+        raise ValueError(f'{key} differs between the runs')
+    return first
 
 
 def _to_body(r_nb, vector):

@@ -9,6 +9,7 @@ flow, firing windows ((t_start, t_end), ...) in sim seconds.
 """
 import math
 
+from ..dynamics.generic import is_scalar, maximum, where
 from ..dynamics.vec import ZERO, add, cross, dot, norm, scale, sub
 
 
@@ -19,9 +20,10 @@ def firing(thruster, t):
 
 def momentum_flux(thrust, exponent, distance, cos_off_axis):
     """Π (N/m²) of the cosine-power plume; 0 behind the nozzle plane."""
-    if cos_off_axis <= 0.0:
+    if is_scalar(cos_off_axis) and cos_off_axis <= 0.0:
         return 0.0
-    return thrust * (exponent + 1.0) * cos_off_axis ** exponent / (2.0 * math.pi * distance ** 2)
+    ahead = maximum(cos_off_axis, 0.0)
+    return thrust * (exponent + 1.0) * ahead ** exponent / (2.0 * math.pi * distance ** 2)
 
 
 def impingement_force(thruster, facet):
@@ -32,15 +34,19 @@ def impingement_force(thruster, facet):
     """
     d = sub(facet.centroid, thruster.position)
     distance = norm(d)
-    if distance == 0.0:
+    one = is_scalar(distance)  # one run, or each argument an array of runs (study/batch.py)
+    if one and distance == 0.0:
         return ZERO
-    u = scale(1.0 / distance, d)
+    seen = where(distance > 0.0, distance, 1.0)  # a batch: a facet at the nozzle takes none
+    u = scale(1.0 / seen, d)
     cos_alpha = -dot(u, facet.normal)
-    flux = momentum_flux(thruster.thrust, thruster.exponent, distance, dot(u, thruster.direction))
-    if cos_alpha <= 0.0 or flux == 0.0:
+    flux = momentum_flux(thruster.thrust, thruster.exponent, seen, dot(u, thruster.direction))
+    if one and (cos_alpha <= 0.0 or flux == 0.0):
         return ZERO
     eps = thruster.specular
-    k = flux * facet.area * cos_alpha
+    k = flux * facet.area * maximum(cos_alpha, 0.0)
+    if not one:
+        k = where(distance > 0.0, k, 0.0)
     return add(scale(k * (1.0 - eps), u), scale(-2.0 * k * eps * cos_alpha, facet.normal))
 
 

@@ -7,6 +7,8 @@ default) or conical with penumbra (Montenbruck & Gill, Satellite Orbits, §3.4.2
 import math
 from datetime import datetime, timezone
 
+from ..dynamics.generic import acos, asin, clip, cos, is_scalar, minimum, radians, sin, sqrt, where
+
 AU = 149_597_870_700.0  # m
 R_EARTH = 6378.137e3  # m
 R_SUN = 6.957e8  # m (IAU 2015 nominal solar radius)
@@ -23,25 +25,24 @@ def sun_position(jd):
     """(unit vector from Earth to Sun in eci, distance in AU) at Julian date jd."""
     t = (jd - 2451545.0) / 36525.0
     mean_longitude = 280.4606184 + 36000.77005361 * t
-    anomaly = math.radians(357.5277233 + 35999.05034 * t)
-    ecliptic = math.radians(mean_longitude + 1.914666471 * math.sin(anomaly)
-                            + 0.019994643 * math.sin(2.0 * anomaly))
-    obliquity = math.radians(23.439291 - 0.0130042 * t)
-    distance = 1.000140612 - 0.016708617 * math.cos(anomaly) \
-        - 0.000139589 * math.cos(2.0 * anomaly)
-    direction = (math.cos(ecliptic), math.cos(obliquity) * math.sin(ecliptic),
-                 math.sin(obliquity) * math.sin(ecliptic))
+    anomaly = radians(357.5277233 + 35999.05034 * t)
+    ecliptic = radians(mean_longitude + 1.914666471 * sin(anomaly)
+                       + 0.019994643 * sin(2.0 * anomaly))
+    obliquity = radians(23.439291 - 0.0130042 * t)
+    distance = 1.000140612 - 0.016708617 * cos(anomaly) - 0.000139589 * cos(2.0 * anomaly)
+    direction = (cos(ecliptic), cos(obliquity) * sin(ecliptic), sin(obliquity) * sin(ecliptic))
     return direction, distance
 
 
 def in_shadow(r, sun_unit):
-    """True if position r (m, eci) is inside Earth's cylindrical shadow."""
+    """True if position r (m, eci) is inside Earth's cylindrical shadow (for arrays of runs:
+    an array of bools)."""
     along = r[0] * sun_unit[0] + r[1] * sun_unit[1] + r[2] * sun_unit[2]
-    if along >= 0.0:
+    if is_scalar(along) and along >= 0.0:
         return False
     perp2 = (r[0] - along * sun_unit[0]) ** 2 + (r[1] - along * sun_unit[1]) ** 2 \
         + (r[2] - along * sun_unit[2]) ** 2
-    return perp2 < R_EARTH ** 2
+    return (along < 0.0) & (perp2 < R_EARTH ** 2)
 
 
 def cylinder_boundary(r, sun_unit):
@@ -58,26 +59,31 @@ def cone_angles(r, sun):
     """(a, b, c) rad: apparent radii of the Sun and the Earth seen from r (m, eci) and their
     angular separation; sun is the Sun's position (m, eci)."""
     to_sun = tuple(s - p for s, p in zip(sun, r))
-    d_sun = math.sqrt(sum(c * c for c in to_sun))
-    d = math.sqrt(sum(c * c for c in r))
-    a = math.asin(min(1.0, R_SUN / d_sun))
-    b = math.asin(min(1.0, R_EARTH / d))
+    d_sun = sqrt(sum(c * c for c in to_sun))
+    d = sqrt(sum(c * c for c in r))
+    a = asin(minimum(1.0, R_SUN / d_sun))
+    b = asin(minimum(1.0, R_EARTH / d))
     cos_c = -sum(p * s for p, s in zip(r, to_sun)) / (d * d_sun)
-    return a, b, math.acos(max(-1.0, min(1.0, cos_c)))
+    return a, b, acos(clip(cos_c, -1.0, 1.0))
 
 
 def sunlit_fraction(r, sun):
     """Fraction ν of the solar disc visible from r (m, eci): 1 in sunlight, 0 in umbra, the
     uncovered area of two overlapping discs in penumbra (Montenbruck & Gill Eq. 3.87)."""
     a, b, c = cone_angles(r, sun)
-    if c >= a + b:
+    one = is_scalar(c)
+    if one and c >= a + b:
         return 1.0
-    if c <= b - a:
+    if one and c <= b - a:
         return 0.0
-    if c <= a - b:  # annular: the Earth inside the Sun's disc
-        return 1.0 - b * b / (a * a)
+    annular = 1.0 - b * b / (a * a)  # the Earth inside the Sun's disc
+    if one and c <= a - b:
+        return annular
     x = (c * c + a * a - b * b) / (2.0 * c)
-    y = math.sqrt(max(0.0, a * a - x * x))
-    area = a * a * math.acos(max(-1.0, min(1.0, x / a))) \
-        + b * b * math.acos(max(-1.0, min(1.0, (c - x) / b))) - c * y
-    return max(0.0, min(1.0, 1.0 - area / (math.pi * a * a)))
+    y = sqrt(clip(a * a - x * x, 0.0, math.inf))
+    area = a * a * acos(clip(x / a, -1.0, 1.0)) + b * b * acos(clip((c - x) / b, -1.0, 1.0)) \
+        - c * y
+    partial = clip(1.0 - area / (math.pi * a * a), 0.0, 1.0)
+    if one:
+        return partial
+    return where(c >= a + b, 1.0, where(c <= b - a, 0.0, where(c <= a - b, annular, partial)))

@@ -1,0 +1,67 @@
+"""Math that takes a float or an array of runs alike, so that a batch of runs evaluates the
+single run's own formulas (study/batch.py) and there is no second copy of any of them.
+
+A quantity is a float (one run) or an (N,) array (N runs); vectors stay tuples of three of
+them, as in eom.py. Each function here is math's for a float, which keeps the single run at
+the speed of plain floats, and numpy's for an array.
+"""
+import math
+
+import numpy as np
+
+_SCALAR = (float, int)
+
+
+def is_scalar(x):
+    return isinstance(x, _SCALAR)
+
+
+def sqrt(x):
+    return math.sqrt(x) if isinstance(x, _SCALAR) else np.sqrt(x)
+
+
+def exp(x):
+    return math.exp(x) if isinstance(x, _SCALAR) else np.exp(x)
+
+
+def sin(x):
+    return math.sin(x) if isinstance(x, _SCALAR) else np.sin(x)
+
+
+def cos(x):
+    return math.cos(x) if isinstance(x, _SCALAR) else np.cos(x)
+
+
+def asin(x):
+    return math.asin(x) if isinstance(x, _SCALAR) else np.arcsin(x)
+
+
+def acos(x):
+    return math.acos(x) if isinstance(x, _SCALAR) else np.arccos(x)
+
+
+def radians(x):
+    return math.radians(x) if isinstance(x, _SCALAR) else np.radians(x)
+
+
+def where(condition, a, b):
+    """a where condition holds, else b (either may be a float or an array)."""
+    if isinstance(condition, (bool, np.bool_)):
+        return a if condition else b
+    return np.where(condition, a, b)
+
+
+def minimum(a, b):
+    if isinstance(a, _SCALAR) and isinstance(b, _SCALAR):
+        return a if a <= b else b
+    return np.minimum(a, b)
+
+
+def maximum(a, b):
+    if isinstance(a, _SCALAR) and isinstance(b, _SCALAR):
+        return a if a >= b else b
+    return np.maximum(a, b)
+
+
+def clip(x, low, high):
+    return minimum(high, maximum(low, x))
