@@ -188,6 +188,12 @@ class Coupling:
         self.effectors = tuple(effectors)
         self.sizes = [e.state_size for e in self.effectors]
         self.offsets = [sum(self.sizes[:i]) for i in range(len(self.sizes) + 1)]
+        # (part, start, stop) of the parts that do each thing: the per-stage loops skip the
+        # rest (a default returns nothing)
+        self._doing = {name: tuple((e, a, b) for e, a, b in zip(
+            self.effectors, self.offsets, self.offsets[1:])
+            if getattr(type(e), name) is not getattr(StatePart, name))
+            for name in ('loads', 'plumes', 'energy', 'problem', 'drawn', 'com_accel')}
 
     def split(self, y):
         return [y[a:b] for a, b in zip(self.offsets, self.offsets[1:])]
@@ -205,20 +211,20 @@ class Coupling:
     def loads(self, inst):
         """({source: force}, {source: torque}) of every part, in the parts' order."""
         forces, torques = {}, {}
-        for e in self.effectors:
+        for e, _, _ in self._doing['loads']:
             f, t = e.loads(inst)
             forces.update(f)
             torques.update(t)
         return forces, torques
 
     def plumes(self):
-        return sum((e.plumes() for e in self.effectors), ())
+        return sum((e.plumes() for e, _, _ in self._doing['plumes']), ())
 
     def energy(self, inst, y):
         """(kinetic J beyond ½ ωᵀ I_C ω, potential J) of every part, at the adjusted inst."""
         kinetic = potential = 0.0
-        for e, ye in zip(self.effectors, self.split(y)):
-            both = e.energy(inst, ye)
+        for e, a, b in self._doing['energy']:
+            both = e.energy(inst, y[a:b])
             if both is not None:
                 kinetic, potential = kinetic + both[0], potential + both[1]
         return kinetic, potential
@@ -234,15 +240,15 @@ class Coupling:
 
     def problem(self, y):
         """The first part's reason its states left its model, or None."""
-        for e, ye in zip(self.effectors, self.split(y)):
-            problem = e.problem(ye)
+        for e, a, b in self._doing['problem']:
+            problem = e.problem(y[a:b])
             if problem:
                 return problem
         return None
 
     def drawn(self, y):
         """[(tank index, kg)] taken out of the stack by the parts."""
-        return [d for e, ye in zip(self.effectors, self.split(y)) for d in e.drawn(ye)]
+        return [d for e, a, b in self._doing['drawn'] for d in e.drawn(y[a:b])]
 
     def mode(self):
         return tuple(e.mode() for e in self.effectors)
@@ -253,8 +259,7 @@ class Coupling:
 
     def com_accel(self, inst, y, ydot, start):
         """start + Σ the parts' shares of c̈ (m/s², stack axes) for their state rates ydot."""
-        shares = (e.com_accel(inst, ye, de)
-                  for e, ye, de in zip(self.effectors, self.split(y), self.split(ydot)))
+        shares = (e.com_accel(inst, y[a:b], ydot[a:b]) for e, a, b in self._doing['com_accel'])
         return total((a for a in shares if a is not None), start)
 
     def initial_state(self):
