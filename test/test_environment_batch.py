@@ -106,3 +106,31 @@ def test_runs_that_differ_in_more_than_numbers_are_refused():
     envs = [Simulator(s).environment for s in (a, b)]
     with pytest.raises(ValueError, match='differ'):
         Environment.stacked(envs)
+
+
+@pytest.mark.parametrize('name', ['oe_astro_nextsat', 'trmm_100_arrays', 'centaur_10'])
+def test_the_samples_of_a_run_computed_at_once_equal_each_computed_alone(name):
+    """A run without parts computes its output samples all at once (simulation/sampling.py):
+    each equals the sample computed alone, on floats, to 1e-12 of its quantity's range."""
+    from refuel_ros.dynamics.output import Trajectory
+    from refuel_ros.simulation import sampling
+    sim = Simulator(load_scenario(name))
+    tr = sim.advance(3000.0, 10.0)  # across the shadow for the orbits here
+    states = np.concatenate([tr.quaternion, tr.omega, tr.transferred[:, None], tr.position,
+                             tr.velocity], axis=1)
+    controls = np.zeros((len(tr), 3))
+    at_once = sampling.trajectory(sim, tr.t, states, tr.flow_rate, controls)
+    alone = Trajectory.from_samples([
+        sampling.sample_of(sim, float(t), tuple(map(float, y)), float(r), (0.0, 0.0, 0.0))
+        for t, y, r in zip(tr.t, states, tr.flow_rate)])
+    assert 0.0 < alone.in_shadow.max() and alone.in_shadow.min() == 0.0
+    for field in ('quaternion', 'omega', 'euler_321', 'mass', 'com', 'inertia', 'fuel',
+                  'angular_momentum', 'rotational_energy', 'kinetic_energy', 'position',
+                  'in_shadow'):
+        a, b = getattr(at_once, field), getattr(alone, field)
+        assert a.shape == b.shape, field
+        assert np.abs(a - b).max() <= 1e-12 * max(np.abs(b).max(), 1.0), field
+    for maps in ('torques', 'forces'):
+        for source, b in getattr(alone, maps).items():
+            a = getattr(at_once, maps)[source]
+            assert np.abs(a - b).max() <= 1e-12 * max(np.abs(b).max(), 1e-30), (maps, source)

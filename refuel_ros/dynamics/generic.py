@@ -44,6 +44,12 @@ def radians(x):
     return math.radians(x) if isinstance(x, _SCALAR) else np.radians(x)
 
 
+def atan2(y, x):
+    if isinstance(y, _SCALAR) and isinstance(x, _SCALAR):
+        return math.atan2(y, x)
+    return np.arctan2(y, x)
+
+
 def where(condition, a, b):
     """a where condition holds, else b (either may be a float or an array)."""
     if isinstance(condition, (bool, np.bool_)):

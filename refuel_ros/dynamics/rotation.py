@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from .generic import asin, atan2, clip
+
 
 def scaled(values):
     """(big, unit, length) with values = big * unit, the largest |component| of unit 1 and
@@ -47,15 +49,8 @@ def euler321_of_rows(r_nb):
     R_BN = R_NBᵀ = R1(roll) R2(pitch) R3(yaw): R_BN[0][2] = −sin(pitch),
     R_BN[1][2] / R_BN[2][2] = tan(roll), R_BN[0][1] / R_BN[0][0] = tan(yaw).
     """
-    return (math.atan2(r_nb[2][1], r_nb[2][2]),
-            -math.asin(min(1.0, max(-1.0, r_nb[2][0]))),
-            math.atan2(r_nb[1][0], r_nb[0][0]))
-
-
-def euler321_of_rows_many(r_nb):
-    """``euler321_of_rows`` for rows whose entries are arrays (one element per sample)."""
-    return (np.arctan2(r_nb[2][1], r_nb[2][2]), -np.arcsin(np.clip(r_nb[2][0], -1.0, 1.0)),
-            np.arctan2(r_nb[1][0], r_nb[0][0]))
+    return (atan2(r_nb[2][1], r_nb[2][2]), -asin(clip(r_nb[2][0], -1.0, 1.0)),
+            atan2(r_nb[1][0], r_nb[0][0]))
 
 
 def transpose_times(a, b):

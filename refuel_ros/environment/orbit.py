@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 
+from ..dynamics.generic import sqrt
+
 MU_EARTH = 3.986004418e14  # m³/s² (PHYSICS.md §4)
 R_EARTH = 6378.137e3  # m, equatorial radius
 J2_EARTH = 1.08262668e-3  # EGM-96 / WGS-84 value
@@ -37,7 +39,7 @@ def gravity(r, mu=MU_EARTH, j2=False):
     """Gravitational acceleration (m/s², eci) at r: point mass, plus the J2 term if asked."""
     x, y, z = r
     r2 = x * x + y * y + z * z
-    rn = math.sqrt(r2)
+    rn = sqrt(r2)
     k = -mu / (r2 * rn)
     a = (k * x, k * y, k * z)
     if not j2:
@@ -49,10 +51,10 @@ def gravity(r, mu=MU_EARTH, j2=False):
 
 def lvlh_rows(r, v):
     """Rows of R_{eci<-lvlh}: its columns are the LVLH axes in eci for position r, velocity v."""
-    rn = math.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
+    rn = sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
     z = (-r[0] / rn, -r[1] / rn, -r[2] / rn)
     h = (r[1] * v[2] - r[2] * v[1], r[2] * v[0] - r[0] * v[2], r[0] * v[1] - r[1] * v[0])
-    hn = math.sqrt(h[0] ** 2 + h[1] ** 2 + h[2] ** 2)
+    hn = sqrt(h[0] ** 2 + h[1] ** 2 + h[2] ** 2)
     y = (-h[0] / hn, -h[1] / hn, -h[2] / hn)
     x = (y[1] * z[2] - y[2] * z[1], y[2] * z[0] - y[0] * z[2], y[0] * z[1] - y[1] * z[0])
     return tuple((x[i], y[i], z[i]) for i in range(3))

@@ -9,13 +9,21 @@ flow, firing windows ((t_start, t_end), ...) in sim seconds.
 """
 import math
 
+import numpy as np
+
 from ..dynamics.generic import is_scalar, maximum, where
 from ..dynamics.vec import ZERO, add, cross, dot, norm, scale, sub
 
 
 def firing(thruster, t):
-    """True while t (sim s) is inside one of the thruster's firing windows."""
-    return any(start <= t < end for start, end in thruster.schedule)
+    """True while t (sim s) is inside one of the thruster's firing windows (for an array of
+    times: an array of bools)."""
+    if is_scalar(t):
+        return any(start <= t < end for start, end in thruster.schedule)
+    on = np.zeros(np.shape(t), dtype=bool)
+    for start, end in thruster.schedule:
+        on |= (start <= t) & (t < end)
+    return on
 
 
 def momentum_flux(thrust, exponent, distance, cos_off_axis):
@@ -55,12 +63,14 @@ def plume_force_torque(t, thrusters, facets, com):
     reaction −F_T d̂ at the nozzle plus the impingement on the other bodies' facets."""
     force, torque = ZERO, ZERO
     for th in thrusters:
-        if not firing(th, t):
+        on = firing(th, t)
+        if is_scalar(t) and not on:
             continue
-        reaction = scale(-th.thrust, th.direction)
+        mask = None if is_scalar(t) else on  # an array of times: those when it fires
+        reaction = _masked(scale(-th.thrust, th.direction), mask)
         force = add(force, reaction)
         torque = add(torque, cross(sub(th.position, com), reaction))
-        force, torque = _impinge(th, facets, com, force, torque)
+        force, torque = _impinge(th, facets, com, force, torque, mask)
     return force, torque
 
 
@@ -73,11 +83,15 @@ def impingement_force_torque(thrusters, facets, com):
     return force, torque
 
 
-def _impinge(th, facets, com, force, torque):
+def _masked(vector, mask):
+    return vector if mask is None else tuple(where(mask, c, 0.0) for c in vector)
+
+
+def _impinge(th, facets, com, force, torque, mask=None):
     for f in facets:
         if f.body == th.body:
             continue
-        fi = impingement_force(th, f)
+        fi = _masked(impingement_force(th, f), mask)
         force = add(force, fi)
         torque = add(torque, cross(sub(f.centroid, com), fi))
     return force, torque

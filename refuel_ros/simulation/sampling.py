@@ -1,7 +1,9 @@
 """The output record: every derived quantity of one state (a Sample), a Trajectory of them,
 and what the sensors sense at a point of the structure. The parts fill in their own outputs,
 loads and energy (dynamics/parts.py): none is named here."""
+import numpy as np
 
+from ..dynamics.generic import is_scalar
 from ..dynamics.output import Trajectory, Sample
 from ..dynamics.parts import total
 from ..dynamics.rotation import (
@@ -63,7 +65,13 @@ def sample(sim):
 
 def trajectory(sim, t, states, flows, controls, modes=None):
     """Trajectory of sampled times (N,), states, applied flows (N,), torques and the parts'
-    modes at each sample (which thrusters fired)."""
+    modes at each sample (which thrusters fired). Without parts, every sample at once: the
+    same lines on arrays (``sample_of``), about 20 times cheaper per sample."""
+    if not sim.parts and len(t) > 1:
+        columns = sample_of(sim, np.array(t, dtype=float),
+                            tuple(np.array(states, dtype=float).T),
+                            np.array(flows, dtype=float), tuple(np.array(controls, dtype=float).T))
+        return Trajectory.from_columns(columns, len(t))
     now = sim._coupling.mode()
     out = []
     for i, (ti, y, r, u) in enumerate(zip(t, states, flows, controls)):
@@ -74,10 +82,10 @@ def trajectory(sim, t, states, flows, controls, modes=None):
     return Trajectory.from_samples(out)
 
 
-def sample_of(sim, t, state, rate, control, euler=euler321_of_rows):
+def sample_of(sim, t, state, rate, control):
     """Outputs for one state; plain floats throughout (see rotation.py for why). Without
-    effectors or an orbit the same lines take arrays for t, rate and each state component
-    (study/batch.py: many samples at once) with euler = euler321_of_rows_many."""
+    parts the same lines take arrays for t, rate, each state and control component (many
+    samples at once: ``trajectory``, study/batch.py; dynamics/generic.py)."""
     q = unit(state[:4])
     omega, x = state[4:7], state[7]
     i6, idot6, _ = sim._poly.at(x, rate)
@@ -118,13 +126,13 @@ def sample_of(sim, t, state, rate, control, euler=euler321_of_rows):
     forces['total'] = tuple(sum(parts) for parts in zip(*forces.values()))
     rotational = 0.5 * sum(w * h for w, h in zip(omega, h_body))
     return Sample(
-        t=t, quaternion=q, omega=tuple(omega), euler_321=euler(r_frame),
+        t=t, quaternion=q, omega=tuple(omega), euler_321=euler321_of_rows(r_frame),
         mass=mass, com=com, inertia=inertia, fuel=sim._fuel_of(state),
         flow_rate=rate, transferred=x, torques=torques, forces=forces,
         angular_momentum=times_vector(r_nb, tuple(a + b for a, b in zip(h_body, internal))),
         rotational_energy=rotational, kinetic_energy=rotational + kinetic_extra,
         potential_energy=potential, position=position, velocity=velocity,
-        in_shadow=float(shadow), tank_names=sim.tank_names,
+        in_shadow=float(shadow) if is_scalar(shadow) else shadow, tank_names=sim.tank_names,
         euler_frame='lvlh' if sim.environment is not None else 'eci',
         **{'line_momentum': ZERO, 'slosh': (), **outputs})
 

@@ -313,9 +313,9 @@ class Simulator:
         """The current state and every derived output (a Sample)."""
         return sampling.sample(self)
 
-    def _sample(self, t, state, rate, control, **kwargs):
+    def _sample(self, t, state, rate, control):
         """Outputs for one state (simulation/sampling.py; study/batch.py passes arrays)."""
-        return sampling.sample_of(self, t, state, rate, control, **kwargs)
+        return sampling.sample_of(self, t, state, rate, control)
 
     def trajectory(self, t, states, flows, controls, modes=None):
         """Trajectory of sampled times (N,), states, applied flows (N,), torques and the

@@ -14,7 +14,6 @@ from scipy.integrate._ivp.rk import DOP853
 
 from ..dynamics.eom import InertiaPolynomial, rates
 from ..dynamics.output import Trajectory
-from ..dynamics.rotation import euler321_of_rows_many
 from ..simulation import ATOL, OMEGA_LIMIT, RTOL
 from ..errors import SimulationError
 from ..sensors.suite import SensorSuite
@@ -161,7 +160,7 @@ def _trajectory(sim, times, states, grid, rate, stop):
     t = times[index]
     s = states[index]
     flows = np.where(t < stop, rate, 0.0)
-    columns = sim._sample(t, tuple(s.T), flows, ZERO, euler=euler321_of_rows_many)
+    columns = sim._sample(t, tuple(s.T), flows, ZERO)
     sim.t = float(t[-1])
     sim._state = tuple(float(c) for c in s[-1])
     if not np.isfinite(s).all():
