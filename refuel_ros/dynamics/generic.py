@@ -16,32 +16,21 @@ def is_scalar(x):
     return isinstance(x, _SCALAR)
 
 
-def sqrt(x):
-    return math.sqrt(x) if isinstance(x, _SCALAR) else np.sqrt(x)
+def _either(on_float, on_array):
+    """One function of one argument: on_float for a float, on_array for an array."""
+    def function(x):
+        return on_float(x) if isinstance(x, _SCALAR) else on_array(x)
+    function.__name__ = on_float.__name__
+    return function
 
 
-def exp(x):
-    return math.exp(x) if isinstance(x, _SCALAR) else np.exp(x)
-
-
-def sin(x):
-    return math.sin(x) if isinstance(x, _SCALAR) else np.sin(x)
-
-
-def cos(x):
-    return math.cos(x) if isinstance(x, _SCALAR) else np.cos(x)
-
-
-def asin(x):
-    return math.asin(x) if isinstance(x, _SCALAR) else np.arcsin(x)
-
-
-def acos(x):
-    return math.acos(x) if isinstance(x, _SCALAR) else np.arccos(x)
-
-
-def radians(x):
-    return math.radians(x) if isinstance(x, _SCALAR) else np.radians(x)
+sqrt = _either(math.sqrt, np.sqrt)
+exp = _either(math.exp, np.exp)
+sin = _either(math.sin, np.sin)
+cos = _either(math.cos, np.cos)
+asin = _either(math.asin, np.arcsin)
+acos = _either(math.acos, np.arccos)
+radians = _either(math.radians, np.radians)
 
 
 def atan2(y, x):
