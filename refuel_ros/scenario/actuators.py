@@ -1,7 +1,7 @@
 """actuators: reaction wheels and RCS thrusters that burn propellant."""
 from . import spec
 from .bodies import unit_vector
-from .fields import THRUST_MAX, show
+from .fields import THRUST_MAX
 from .model import RcsThruster, Wheel
 
 
@@ -78,12 +78,8 @@ def read_rcs(sec, bodies, tanks, transfer):
     tank_names = [t.name for t in tanks]
     out = []
     for th in sec.items('thrusters'):
-        body = th.get('body')
-        if body not in body_names:
-            th.fail(f'no body named {show(body)} (bodies: {", ".join(body_names)})', 'body')
-        tank = th.get('tank')
-        if tank not in tank_names:
-            th.fail(f'no tank named {show(tank)} (tanks: {", ".join(tank_names)})', 'tank')
+        body = th.reference('body', body_names, 'body', 'bodies')
+        tank = th.reference('tank', tank_names, 'tank', 'tanks')
         if tank in (transfer.source, transfer.target):
             th.fail(f'tank {tank!r} feeds the transfer; thrusters draw from a tank of their own '
                     '(add one, e.g. an RCS tank on the same body)', 'tank')

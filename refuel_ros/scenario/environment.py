@@ -84,9 +84,7 @@ def read_thrusters(top, bodies, environment):
     names = [b.name for b in bodies]
     out = []
     for sec in top.items('thrusters'):
-        body = sec.get('body')
-        if body not in names:
-            sec.fail(f'no body named {show(body)} (bodies: {", ".join(names)})', 'body')
+        body = sec.reference('body', names, 'body', 'bodies')
         direction = sec.get('direction')
         length = math.sqrt(sum(c * c for c in direction))
         if length < 1e-9:

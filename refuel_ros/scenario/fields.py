@@ -60,6 +60,14 @@ class Section:
         depends on another key, such as the rate within [min_rate, max_rate])."""
         return self.spec.keys[key].read(self, key, **override)
 
+    def reference(self, key, names, kind, kinds):
+        """key's value, which must be one of names (the kind of thing named elsewhere:
+        'body', 'bodies')."""
+        value = self.get(key)
+        if value not in names:
+            self.fail(f'no {kind} named {show(value)} ({kinds}: {", ".join(names)})', key)
+        return value
+
     def raw(self, key, default=REQUIRED):
         self.used.add(key)
         if key in self.data:

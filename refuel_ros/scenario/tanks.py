@@ -38,9 +38,7 @@ def read_tanks(top, bodies):
         name = sec.get('name')
         if name in [t.name for t in tanks]:
             sec.fail(f'duplicate tank name {name!r}', 'name')
-        body = sec.get('body')
-        if body not in by_name:
-            sec.fail(f'no body named {show(body)} (bodies: {", ".join(by_name)})', 'body')
+        body = sec.reference('body', list(by_name), 'body', 'bodies')
         model = sec.get('model')
         if model == 'uniform':
             position = sec.get('position', default=by_name[body].position)
