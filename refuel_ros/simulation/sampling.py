@@ -66,7 +66,8 @@ def sample(sim):
 def trajectory(sim, t, states, flows, controls, modes=None):
     """Trajectory of sampled times (N,), states, applied flows (N,), torques and the parts'
     modes at each sample (which thrusters fired). Without parts, every sample at once: the
-    same lines on arrays (``sample_of``), about 20 times cheaper per sample."""
+    same lines on arrays (``sample_of``), about 30 times cheaper per sample
+    (bench/bench_sampling.py)."""
     if not sim.parts and len(t) > 1:
         columns = sample_of(sim, np.array(t, dtype=float),
                             tuple(np.array(states, dtype=float).T),
