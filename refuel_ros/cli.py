@@ -1,6 +1,7 @@
 """The ``refuel`` command: list scenarios, simulate offline into a log, inspect logs."""
 import argparse
 import os
+import signal
 import sys
 import time
 
@@ -431,6 +432,9 @@ def main(argv=None):
     except BrokenPipeError:  # `refuel info LOG | head`: the reader left, nothing to report
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    finally:
+        if argv is None:  # the program itself: its work is done, and a Ctrl-C while the
+            signal.signal(signal.SIGINT, signal.SIG_IGN)  # interpreter exits killed it (-2)
 
 
 if __name__ == '__main__':

@@ -44,12 +44,12 @@ def test_scenarios_lists_descriptions(capsys):
 
 
 def test_sweep_runs_each_value_and_writes_a_log_per_run(tmp_path, capsys):
-    """With the environment on (runs one at a time): every value its row and its log."""
+    """With the environment on (batched in orbit): every value its row and its log."""
     assert main(['sweep', 'oe_astro_nextsat', '--set', 'transfer.rate=0.01,0.05',
                  '--duration', '1500', '--rate', '0.1', '--out', str(tmp_path), '--logs',
                  '--workers', '1']) == 0
     out = capsys.readouterr()
-    assert 'one at a time (an orbit' in out.err
+    assert '(2 batched, 0 one at a time, 0 failed)' in out.out + out.err
     rows = list(csv.DictReader(open(tmp_path / 'summary.csv')))
     assert [r['transfer.rate'] for r in rows] == ['0.01', '0.05']
     assert all(float(r['transferred_kg']) == 14.5 for r in rows)

@@ -50,7 +50,7 @@ def mission_runs():
     """Every mission case torque-free, batched together and one by one."""
     scenarios = [torque_free(load_scenario(name)) for name in MISSION_CASES]
     durations = [default_duration(s) for s in scenarios]
-    batched = batch.integrate([Simulator(s) for s in scenarios], durations, 1.0)
+    batched = batch.advance_many([Simulator(s) for s in scenarios], durations, 1.0)
     single = []
     for s, d in zip(scenarios, durations):
         sim = Simulator(s)
@@ -74,45 +74,33 @@ def test_torque_free_rates_end_at_the_inertia_ratio_in_every_mission_case(missio
 
 
 def test_batched_runs_equal_single_runs_case_by_case(mission_runs):
-    """Every output array of the batch against the single run's, at every sample: within the
-    integrator's tolerance (rtol 1e-11; attitude drifts to 1e-10 over a transfer). A sample
-    at the instant a flow stops may show the flow before or after it (the stop time agrees
-    to 1e-12 s), so the flow and the −İω torque are compared off those instants."""
+    """Every output array of the batch against the single run's, at every sample: bit for
+    bit (each run of the batch takes its own steps with the single run's arithmetic,
+    simulation/batched.py), the samples at the instants the flow stops included."""
     scenarios, batched, single = mission_runs
     for scenario, tb, (ts, sim) in zip(scenarios, batched, single):
         assert len(tb) == len(ts) and np.array_equal(tb.t, ts.t)
-        stops = [t for t, _ in sim.events]
-        keep = np.all([np.abs(ts.t - t) > 1e-6 for t in stops], axis=0) if stops else \
-            np.ones(len(ts), bool)
         for name in _ARRAYS:
-            a, b = getattr(ts, name), getattr(tb, name)
-            assert a.shape == b.shape, name
-            if name in ('flow_rate',):
-                a, b = a[keep], b[keep]
-            scale = max(np.abs(a).max(initial=0.0), 1e-300)
-            assert np.abs(a - b).max(initial=0.0) <= 1e-9 * scale, (scenario.name, name)
+            assert np.array_equal(getattr(ts, name), getattr(tb, name)), (scenario.name, name)
         for source in ts.torques:
-            a, b = ts.torques[source][keep], tb.torques[source][keep]
-            assert np.abs(a - b).max() <= 1e-9 * max(np.abs(a).max(), 1e-300), source
+            assert np.array_equal(ts.torques[source], tb.torques[source]), source
 
 
 def test_batched_stop_events_match_single_runs(mission_runs):
     scenarios, batched, single = mission_runs
     sims = [Simulator(s) for s in scenarios]
-    batch.integrate(sims, [default_duration(s) for s in scenarios], 1.0)
+    batch.advance_many(sims, [default_duration(s) for s in scenarios], 1.0)
     for sim, (_, alone) in zip(sims, single):
-        assert [r for _, r in sim.events] == [r for _, r in alone.events]
-        for (tb, _), (ts, _) in zip(sim.events, alone.events):
-            assert tb == pytest.approx(ts, abs=1e-9)
+        assert sim.events == alone.events and sim.events
 
 
 def test_a_batch_no_run_is_integrated_more_loosely_than_alone():
-    """The shared step takes the largest error of the batch: a slow run batched with a fast
-    one keeps its accuracy (here both end at the torque-free closed form)."""
+    """A slow run batched with a fast one keeps its accuracy (both end at the torque-free
+    closed form): each run takes its own steps."""
     slow, fast = two_tank(rate=0.01, amount=5.0), two_tank(rate=50.0, amount=500.0,
                                                            omega=(0.0, 0.5, 0.0))
     sims = [Simulator(slow), Simulator(fast)]
-    out = batch.integrate(sims, [600.0, 12.0], 1.0)
+    out = batch.advance_many(sims, [600.0, 12.0], 1.0)
     for scenario, tr in zip((slow, fast), out):
         start, end = _final_inertia(scenario)
         expected = start[1, 1] / end[1, 1]
@@ -120,9 +108,9 @@ def test_a_batch_no_run_is_integrated_more_loosely_than_alone():
 
 
 def test_the_sweep_falls_back_to_single_runs_and_says_so(tmp_path, capsys):
-    assert main(['sweep', 'trmm_85', '--set', 'transfer.rate=0.05,0.1', '--duration', '30',
-                 '--out', str(tmp_path), '--workers', '1']) == 0
-    assert 'one at a time (an orbit' in capsys.readouterr().err
+    assert main(['sweep', 'centaur_10_slosh', '--set', 'transfer.rate=0.05,0.1',
+                 '--duration', '30', '--out', str(tmp_path), '--workers', '1']) == 0
+    assert 'one at a time (parts moving inside (slosh' in capsys.readouterr().err
     assert [r['status'] for r in _table(tmp_path / 'summary.csv')] == ['ok', 'ok']
 
 
@@ -316,12 +304,15 @@ def _pgroup_gone(pgid):
 
 
 def _sweep_with_a_row(tmp_path):
-    """A 40-run sweep on 2 workers in a session of its own, once its table holds a row."""
+    """A 40-run sweep on 2 workers in a session of its own, once its table holds a row. The
+    runs go one at a time (--step), each about half a second: the sweep is still running
+    when its first rows are written (a batched sweep of these runs is done in one go)."""
     out = tmp_path / 'sweep'
     rates = ','.join(str(0.001 * (k + 1)) for k in range(40))
     proc = subprocess.Popen(
         [sys.executable, '-m', 'refuel_ros', 'sweep', 'oe_astro_nextsat', '--out', str(out),
-         '--set', f'transfer.rate={rates}', '--duration', '400', '--workers', '2'],
+         '--set', f'transfer.rate={rates}', '--duration', '2000', '--step', '1',
+         '--workers', '2'],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     deadline = time.monotonic() + BOUND_S
     table = out / 'summary.csv'
@@ -351,26 +342,47 @@ def test_ctrl_c_keeps_the_finished_rows_in_a_valid_table(tmp_path, signals):
     assert sum(line.startswith('| ') for line in md) == len(rows) + 1
 
 
-def test_the_batch_error_norm_is_the_largest_run_norm_of_scipys_dop853():
-    """Against scipy's own DOP853 norm of each run alone: the batch takes the largest (an
-    RMS over the whole batch would let one run's error grow with the batch size)."""
-    from scipy.integrate._ivp.rk import DOP853
-    rng = np.random.default_rng(5)
-    runs, stages = 3, DOP853.n_stages + 1
-    k = rng.normal(size=(stages, batch.STATE, runs))
-    k[:, :, 2] *= 1e-6  # a quiet run
-    scale = rng.uniform(0.5, 2.0, size=(batch.STATE, runs))
+def test_a_signal_as_the_table_is_written_last_is_noted_and_the_table_complete(
+        tmp_path, monkeypatch, capsys):
+    """Found by trying (a Ctrl-C at the end of a sweep): the signal came while the table was
+    written for the last time and ended the sweep in a traceback, exit 1. It is noted: the
+    table holds every row and the sweep says it was interrupted (exit 130)."""
+    from refuel_ros.study import sweep
+    real = sweep._Writer.save
 
-    def solver(n):
-        s = DOP853.__new__(DOP853) if n is None else batch.BatchDOP853.__new__(
-            batch.BatchDOP853)
-        s.runs = n
-        return s
-    alone = [DOP853._estimate_error_norm(solver(None), k[:, :, j], 0.1, scale[:, j])
-             for j in range(runs)]
-    together = batch.BatchDOP853._estimate_error_norm(
-        solver(runs), k.reshape(stages, -1), 0.1, scale.ravel())
-    assert together == pytest.approx(max(alone), rel=1e-14)
+    def save(self, results):
+        if len(results) == 2:
+            os.kill(os.getpid(), signal.SIGINT)  # handled before the next line runs
+        real(self, results)
+    monkeypatch.setattr(sweep._Writer, 'save', save)
+    assert main(['sweep', 'trmm_85', '--set', 'transfer.rate=0.05,0.1', '--duration', '20',
+                 '--out', str(tmp_path), '--workers', '1']) == 130
+    err = capsys.readouterr().err
+    assert 'interrupted (SIGINT)' in err and 'Traceback' not in err
+    assert [r['status'] for r in _table(tmp_path / 'summary.csv')] == ['ok', 'ok']
+
+
+def test_each_runs_error_norm_is_scipys_dop853_norm_of_that_run_alone():
+    """Against scipy's own DOP853 norm of each run alone (to round-off: scipy's norm is a
+    BLAS dot), and each run's norm in a batch is its norm in a batch of one, bit for bit: a
+    quiet run's error is not raised by a loud neighbour."""
+    from scipy.integrate._ivp.rk import DOP853
+    from refuel_ros.simulation import dop853
+    rng = np.random.default_rng(5)
+    runs, n, stages = 3, 8, DOP853.n_stages + 1
+    k = rng.normal(size=(stages, runs, n))
+    k[:, 2] *= 1e-6  # a quiet run
+    scale = rng.uniform(0.5, 2.0, size=(runs, n))
+
+    def norms(j):
+        c = dop853.Columns(None, n, len(j), 1e-11, 1e-14)
+        c.K[:stages] = k[:, j].reshape(stages, -1)
+        return c._error_norm(np.full(len(j), 0.1), scale[j].ravel())
+    together = norms([0, 1, 2])
+    for j in range(runs):
+        alone = DOP853._estimate_error_norm(DOP853.__new__(DOP853), k[:, j], 0.1, scale[j])
+        assert together[j] == pytest.approx(alone, rel=1e-14)
+        assert together[j] == norms([j])[0]
 
 
 def test_each_run_is_checked_for_its_own_size_and_only_that_run_fails(tmp_path):

@@ -4,6 +4,12 @@ single run's own formulas (study/batch.py) and there is no second copy of any of
 A quantity is a float (one run) or an (N,) array (N runs); vectors stay tuples of three of
 them, as in eom.py. Each function here is math's for a float, which keeps the single run at
 the speed of plain floats, and numpy's for an array.
+
+A run must round alike alone and in a batch (simulation/dop853.py), so generic code writes
+x * x, sqrt(x) and 1 / x, never x ** 2, x ** 0.5 or x ** -1: on a float those are C's pow(),
+on an array numpy's square, sqrt and reciprocal, and they differ in the last bit about once
+in a thousand (measured: 182 of 200 000 values for 2 and 0.5, 144 for -1). Other powers
+are pow() on both.
 """
 import math
 

@@ -1,5 +1,6 @@
 """3-vector helpers on float tuples (inside the integrator numpy's call overhead dominates);
 shared by the dynamics core and the environment models."""
+from .generic import sqrt
 
 
 def add(a, b):
@@ -23,7 +24,7 @@ def cross(a, b):
 
 
 def norm(a):
-    return (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]) ** 0.5
+    return sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])  # not ** 0.5: see generic.py
 
 
 ZERO = (0.0, 0.0, 0.0)

@@ -11,6 +11,8 @@ stacks of the mission cases. Other self-shadowing is not modelled (PHYSICS.md §
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 CYLINDER_SIDES = 12
 
 
@@ -22,6 +24,36 @@ class Facet:
     body: str
     specular: float
     diffuse: float
+
+
+@dataclass(frozen=True)
+class FacetTable:
+    """The facets of a batch of runs, facet-major: each field an (F, N) array (or (F, 1) where
+    every run has the same), so that drag and SRP take one array operation for all facets
+    of all runs where the single run loops over its facets. Sums over facets are reductions
+    over the first axis, in facet order: the single run's loop, term by term."""
+
+    area: np.ndarray
+    normal: tuple
+    centroid: tuple
+    specular: np.ndarray
+    diffuse: np.ndarray
+
+    @classmethod
+    def of(cls, facets):
+        """From Facets whose numbers are floats or (N,) arrays (Environment.stacked's)."""
+        def column(values):
+            return np.array(np.broadcast_arrays(*values), dtype=float) if any(
+                np.ndim(v) for v in values) else np.array(values, dtype=float)[:, None]
+        return cls(column([f.area for f in facets]),
+                   tuple(column([f.normal[i] for f in facets]) for i in range(3)),
+                   tuple(column([f.centroid[i] for f in facets]) for i in range(3)),
+                   column([f.specular for f in facets]), column([f.diffuse for f in facets]))
+
+
+def facet_sum(x):
+    """Σ over facets of an (F, N) array, in facet order (the single run's loop)."""
+    return np.add.reduce(np.asarray(x), axis=0)
 
 
 def _box_faces(size, center):

@@ -1,4 +1,5 @@
 """Gravity-gradient torque (PHYSICS.md §3.1; NASA 42 GravGradFrcTrq; Harris & Lyle SP-8024)."""
+from ..dynamics.generic import sqrt
 from ..dynamics.vec import cross, dot
 
 
@@ -10,6 +11,6 @@ def gravity_gradient_torque(mu, r_body, inertia):
     """
     i_r = tuple(row[0] * r_body[0] + row[1] * r_body[1] + row[2] * r_body[2] for row in inertia)
     r2 = dot(r_body, r_body)
-    k = 3.0 * mu / (r2 * r2 * r2 ** 0.5)
+    k = 3.0 * mu / (r2 * r2 * sqrt(r2))
     t = cross(r_body, i_r)
     return (k * t[0], k * t[1], k * t[2])

@@ -36,7 +36,7 @@ def dipole_axis_eci(jd):
 
 def dipole_field(r, axis):
     """B (T, eci) at position r (m, eci) for the dipole axis m̂ (unit, eci)."""
-    d = sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
+    d = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
     u = (r[0] / d, r[1] / d, r[2] / d)
     scale = B0 * (R_REFERENCE / d) ** 3
     along = 3.0 * (axis[0] * u[0] + axis[1] * u[1] + axis[2] * u[2])

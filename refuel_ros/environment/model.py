@@ -8,13 +8,12 @@ The same code evaluates one run (floats) or a batch of runs at once (``Environme
 each number an (N,) array, dynamics/generic.py), so a batch cannot drift from its runs.
 """
 import dataclasses
-import math
 
 import numpy as np
 
 from .atmosphere import density
 from .drag import drag_force_torque
-from .facets import body_facets
+from .facets import FacetTable, body_facets
 from .gravity_gradient import gravity_gradient_torque
 from .orbit import MU_EARTH, OMEGA_EARTH, R_EARTH
 from .magnetic import dipole_axis_eci, dipole_field, magnetic_torque
@@ -45,6 +44,7 @@ class Environment:
         self.cd = env.drag_cd
         self.cd_model = env.drag_cd_model
         self.facets = body_facets(scenario.bodies)
+        self.plates = self.facets  # what drag and SRP sum over: a FacetTable in a batch
         self.epoch_jd = julian_date(scenario.orbit.epoch)
         self.thrusters = scenario.thrusters
         self.shadow = env.shadow
@@ -59,7 +59,9 @@ class Environment:
         first = environments[0]
         out = object.__new__(cls)
         for key, value in vars(first).items():
-            out.__dict__[key] = _stack(key, [vars(e)[key] for e in environments])
+            if key != 'plates':
+                out.__dict__[key] = _stack(key, [vars(e)[key] for e in environments])
+        out.plates = FacetTable.of(out.facets)
         return out
 
     def sun(self, t):
@@ -69,11 +71,12 @@ class Environment:
 
     def shadow_functions(self):
         """{boundary: g(t, r)}: continuous functions of the COM position r (m, eci), positive
-        on the sunlit side, zero on the boundary (for the adaptive run's events)."""
+        on the sunlit side, zero on the boundary (for the adaptive run's events; of arrays
+        for a stacked Environment, simulation/batched.py)."""
         if self.shadow == 'cylindrical':
             def shadow(t, r):
                 sun = self.sun(t)
-                d = math.sqrt(sum(c * c for c in sun))
+                d = sqrt(sum(c * c for c in sun))
                 return cylinder_boundary(r, tuple(c / d for c in sun))
             return {'shadow': shadow}
 
@@ -106,10 +109,10 @@ class Environment:
             torques['gravity_gradient'] = gravity_gradient_torque(MU_EARTH, _to_body(r_nb, r),
                                                                   inertia)
         if 'drag' in self.sources:
-            altitude = sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2) - R_EARTH
+            altitude = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) - R_EARTH
             wind = (v[0] + OMEGA_EARTH * r[1], v[1] - OMEGA_EARTH * r[0], v[2])  # v − ω_E × r
             forces['drag'], torques['drag'] = drag_force_torque(
-                density(altitude), _to_body(r_nb, wind), self.facets, com,
+                density(altitude), _to_body(r_nb, wind), self.plates, com,
                 drag_coefficient(self.cd, self.cd_model, altitude))
         if 'srp' in self.sources:
             sun, distance = sun_position(self.epoch_jd + t / 86400.0)
@@ -120,9 +123,10 @@ class Environment:
                 lit = sunlit_fraction(r, tuple(distance * AU * s for s in sun))
             shadow = 1.0 - lit
             length = sqrt(sum(c * c for c in to_sun))
-            pressure = lit * SOLAR_PRESSURE_1AU * (AU / length) ** 2
+            ratio = AU / length
+            pressure = lit * SOLAR_PRESSURE_1AU * (ratio * ratio)
             forces['srp'], torques['srp'] = srp_force_torque(
-                pressure, _to_body(r_nb, tuple(c / length for c in to_sun)), self.facets, com)
+                pressure, _to_body(r_nb, tuple(c / length for c in to_sun)), self.plates, com)
         if 'plume' in self.sources:
             forces['plume'], torques['plume'] = plume_force_torque(t, self.thrusters,
                                                                    self.facets, com)

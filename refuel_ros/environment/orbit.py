@@ -51,10 +51,10 @@ def gravity(r, mu=MU_EARTH, j2=False):
 
 def lvlh_rows(r, v):
     """Rows of R_{eci<-lvlh}: its columns are the LVLH axes in eci for position r, velocity v."""
-    rn = sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)
+    rn = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
     z = (-r[0] / rn, -r[1] / rn, -r[2] / rn)
     h = (r[1] * v[2] - r[2] * v[1], r[2] * v[0] - r[0] * v[2], r[0] * v[1] - r[1] * v[0])
-    hn = sqrt(h[0] ** 2 + h[1] ** 2 + h[2] ** 2)
+    hn = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2])
     y = (-h[0] / hn, -h[1] / hn, -h[2] / hn)
     x = (y[1] * z[2] - y[2] * z[1], y[2] * z[0] - y[0] * z[2], y[0] * z[1] - y[1] * z[0])
     return tuple((x[i], y[i], z[i]) for i in range(3))

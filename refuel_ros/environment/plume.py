@@ -31,7 +31,7 @@ def momentum_flux(thrust, exponent, distance, cos_off_axis):
     if is_scalar(cos_off_axis) and cos_off_axis <= 0.0:
         return 0.0
     ahead = maximum(cos_off_axis, 0.0)
-    return thrust * (exponent + 1.0) * ahead ** exponent / (2.0 * math.pi * distance ** 2)
+    return thrust * (exponent + 1.0) * ahead ** exponent / (2.0 * math.pi * (distance * distance))
 
 
 def impingement_force(thruster, facet):

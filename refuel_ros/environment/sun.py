@@ -40,19 +40,27 @@ def in_shadow(r, sun_unit):
     along = r[0] * sun_unit[0] + r[1] * sun_unit[1] + r[2] * sun_unit[2]
     if is_scalar(along) and along >= 0.0:
         return False
-    perp2 = (r[0] - along * sun_unit[0]) ** 2 + (r[1] - along * sun_unit[1]) ** 2 \
-        + (r[2] - along * sun_unit[2]) ** 2
+    perp2 = _square_off(r, along, sun_unit)
     return (along < 0.0) & (perp2 < R_EARTH ** 2)
+
+
+def _square_off(r, along, sun_unit):
+    """|r − along·ŝ|²: x·x, not x ** 2 (pow() on a float, x·x on an array: generic.py)."""
+    d = tuple(c - along * s for c, s in zip(r, sun_unit))
+    return d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
 
 
 def cylinder_boundary(r, sun_unit):
     """Signed distance (m) outside the shadow cylinder: < 0 inside. Continuous, for events."""
     along = r[0] * sun_unit[0] + r[1] * sun_unit[1] + r[2] * sun_unit[2]
-    if along >= 0.0:
-        return math.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2) - R_EARTH
-    perp2 = (r[0] - along * sun_unit[0]) ** 2 + (r[1] - along * sun_unit[1]) ** 2 \
-        + (r[2] - along * sun_unit[2]) ** 2
-    return math.sqrt(perp2) - R_EARTH
+    one = is_scalar(along)
+    if not one or along >= 0.0:
+        outside = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) - R_EARTH
+        if one:
+            return outside
+    perp2 = _square_off(r, along, sun_unit)
+    inside = sqrt(perp2) - R_EARTH
+    return inside if one else where(along >= 0.0, outside, inside)
 
 
 def cone_angles(r, sun):

@@ -1,12 +1,12 @@
 """Adaptive DOP853 (offline runs): one solve per flow piece, the end of the flow, ramp ends,
 thruster windows and switches as breakpoints, shadow boundaries located as terminal events."""
 import math
+from dataclasses import dataclass
 from functools import partial
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
-from . import bounds, events as flow_events, rhs, sampling
+from . import bounds, dop853, events as flow_events, rhs, sampling
 from .bounds import ARITHMETIC
 from .state import unit
 
@@ -22,6 +22,51 @@ def advance(sim, duration, sample_period, rtol=RTOL, atol=ATOL, progress=None):
     progress restarted DOP853 at each piece (2 to 8 times the work)."""
     n = int(math.floor(duration / sample_period + 1e-9))
     report = _Report(progress, sim.t, sample_period, n) if progress else None
+    return drive(plan(sim, duration, sample_period, rtol, atol), partial(solve, report=report))
+
+
+def drive(steps, answer):
+    """Run a plan to its end, each Solve it asks for answered by answer(Solve); returns
+    what the plan returns (simulation/batched.py answers many plans at once)."""
+    try:
+        request = next(steps)
+        while True:
+            request = steps.send(answer(request))
+    except StopIteration as end:
+        return end.value
+
+
+@dataclass
+class Solve:
+    """One DOP853 solve a run asks for: from t0 (state y0) to t_end, samples at t_eval,
+    on the flow piece seg = (t0 of the piece, ṁ, m̈), stopping at the first of events."""
+
+    sim: object
+    t0: float
+    t_end: float
+    y0: np.ndarray
+    t_eval: np.ndarray
+    seg: tuple
+    events: list
+    rtol: float
+    atol: float
+
+
+def solve(request, report=None):
+    """One run's Solve, DOP853 (simulation/dop853.py: scipy's method, in a fixed order of
+    summation so that a batch of runs rounds as each run alone); an OdeResult."""
+    r = request
+    events = [partial(e, seg=r.seg) for e in r.events]
+    for wrapped, e in zip(events, r.events):
+        wrapped.direction = e.direction
+    return dop853.solve_ivp(partial(ivp_rhs, r.sim, seg=r.seg, report=report), r.t0, r.y0,
+                            r.t_end, r.t_eval, events, r.rtol, r.atol)
+
+
+def plan(sim, duration, sample_period, rtol=RTOL, atol=ATOL):
+    """The run of ``advance`` as a generator: it yields each Solve it needs, is sent the
+    result, and returns the Trajectory. One run's logic, however its solves are done."""
+    n = int(math.floor(duration / sample_period + 1e-9))
     end = sim.t + duration
     times = sim.t + sample_period * np.arange(n + 1)
     if times[-1] < end - 1e-9:
@@ -40,7 +85,7 @@ def advance(sim, duration, sample_period, rtol=RTOL, atol=ATOL, progress=None):
         last = seg_end >= times[-1] and t_bound > seg_end
         mask = (times >= sim.t) & ((times <= seg_end) if last else (times < seg_end))
         t0 = sim.t
-        integrate(sim, seg_end, (t0, rate, slope), times[mask], rtol, atol, samples, report)
+        yield from integrate(sim, seg_end, (t0, rate, slope), times[mask], rtol, atol, samples)
         if t_bound <= seg_end:
             flow_events.stop_at_bound(sim, rate + slope * (sim.t - t0), sim.t)
         flow_events.switches(sim)
@@ -50,10 +95,10 @@ def advance(sim, duration, sample_period, rtol=RTOL, atol=ATOL, progress=None):
     return sampling.trajectory(sim, *samples)
 
 
-def integrate(sim, t_end, seg, t_eval, rtol, atol, samples, report=None):
-    """DOP853 from sim.t to t_end on one flow piece; appends samples at t_eval. Shadow
-    boundaries are located as terminal events and the integration restarts there, so no
-    step straddles a switch of the SRP."""
+def integrate(sim, t_end, seg, t_eval, rtol, atol, samples):
+    """DOP853 from sim.t to t_end on one flow piece (a generator of Solves, as ``plan``);
+    appends samples at t_eval. Shadow boundaries are located as terminal events and the
+    integration restarts there, so no step straddles a switch of the SRP."""
     t0, rate, slope = seg
     pending = t_eval
     if t_end <= sim.t:
@@ -63,10 +108,8 @@ def integrate(sim, t_end, seg, t_eval, rtol, atol, samples, report=None):
     while sim.t < t_end:
         events = shadow_events(sim)
         grid = np.append(pending[pending < t_end], t_end)  # t_end last, requested or not
-        sol = solve_ivp(partial(ivp_rhs, sim, report=report), (sim.t, t_end),
-                        np.array(sim._state),
-                        method='DOP853', t_eval=grid, rtol=rtol, atol=atol, args=(seg,),
-                        events=events or None)
+        sol = yield Solve(sim, sim.t, t_end, np.array(sim._state), grid, seg, events, rtol,
+                          atol)
         if not sol.success:
             raise RuntimeError(f'integration failed at t = {sim.t:g} s: {sol.message}')
         if sol.status == 1:  # a shadow boundary
@@ -79,8 +122,8 @@ def integrate(sim, t_end, seg, t_eval, rtol, atol, samples, report=None):
             done = np.count_nonzero(np.asarray(sol.t) < stop)
         else:
             stop, y_end, done = t_end, sol.y[:, -1], len(pending)
-        for ti, y in zip(np.asarray(sol.t)[:done], np.asarray(sol.y).T[:done]):
-            sampling.append(sim, samples, ti, y, rate + slope * (ti - t0))
+        ts = np.asarray(sol.t)[:done]
+        sampling.extend(sim, samples, ts, np.asarray(sol.y).T[:done], rate + slope * (ts - t0))
         pending = pending[done:]
         y_end = tuple(y_end.tolist())
         sim._state = unit(y_end[:4]) + y_end[4:]

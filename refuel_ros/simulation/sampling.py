@@ -141,3 +141,12 @@ def sample_of(sim, t, state, rate, control):
 def append(sim, samples, t, y, rate):
     for store, value in zip(samples, (t, y, rate, sim.control_torque, sim._coupling.mode())):
         store.append(value)
+
+
+def extend(sim, samples, t, y, rates):
+    """append for k samples at once: times t (k,), states y (k, n), flows (k,), with this
+    instant's control and modes (they hold over a solve)."""
+    k = len(t)
+    for store, values in zip(samples, (t.tolist(), list(y), rates.tolist(),
+                                       [sim.control_torque] * k, [sim._coupling.mode()] * k)):
+        store.extend(values)

@@ -1,5 +1,8 @@
 """Small helpers on the state tuple: plain floats, as in dynamics/eom.py (numpy's call
-overhead on 3- and 4-vectors costs more than the arithmetic)."""
+overhead on 3- and 4-vectors costs more than the arithmetic), or (N,) arrays of runs alike:
+sqrt, not ** 0.5, which is pow() on a float and sqrt on an array (they differ in the last
+bit once in about a thousand)."""
+from ..dynamics.generic import sqrt
 
 
 def rows(s):
@@ -9,7 +12,7 @@ def rows(s):
 
 def unit(q):
     """A quaternion tuple scaled to unit norm."""
-    n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]) ** 0.5
+    n = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
 
 

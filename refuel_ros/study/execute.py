@@ -1,5 +1,6 @@
 """One unit of a sweep's work, as a worker process (local or Dask) runs it: a few runs of one
-scenario, batched (study/batch.py) when they can be, else one at a time. A unit carries text
+scenario, batched (simulation/batched.py: each run bit for bit its run alone) when they can
+be, else one at a time. A unit carries text
 only (the scenario's YAML and the assignments) and returns rows only, so that it pickles
 cheaply and a remote worker needs nothing from the caller's machine (but --logs' directory).
 """
@@ -91,7 +92,8 @@ def _groups(cases, s):
 
 def _batch_or_single(cases, s):
     sims = [Simulator(sc) for _, pair, _ in cases for sc in pair] if s.batch else []
-    if len(sims) > 1 and all(batch.unbatchable(sim, s.loop, s.step) is None for sim in sims):
+    if len(sims) > 1 and all(batch.unbatchable(sim, s.loop, s.step) is None for sim in sims) \
+            and batch.stackable(sims) is None:
         try:
             return _batched(cases, sims, s)
         except batch.BatchFailed:
@@ -101,7 +103,7 @@ def _batch_or_single(cases, s):
 
 def _batched(cases, sims, s):
     durations = [d for _, pair, d in cases for _ in pair]
-    trajectories = batch.integrate(sims, durations, s.rate_hz, s.rtol)
+    trajectories = batch.advance_many(sims, durations, 1.0 / s.rate_hz, s.rtol)
     width = 2 if s.baseline else 1
     out = []
     for k, (index, pair, duration) in enumerate(cases):

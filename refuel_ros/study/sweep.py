@@ -2,8 +2,10 @@
 cannot be batched), executed in this process, in local worker processes or on a Dask cluster,
 a few units in flight at a time, with the table rewritten as units finish.
 
-Which runs share a batch depends on the plan and the batch size only, never on the workers:
-any --workers and any --scheduler give the same rows, bit for bit.
+A run's row does not depend on which runs share its batch (simulation/batched.py: each run
+equals its run alone, bit for bit), so units are sized for the workers: at most BATCH_RUNS
+runs, and few enough that every worker gets some. Any --workers and any --scheduler give the
+same rows, bit for bit.
 """
 import concurrent.futures as cf
 import logging
@@ -48,11 +50,13 @@ def default_workers():
         return os.cpu_count() or 1
 
 
-def units(plan, settings, batch_runs=BATCH_RUNS):
-    """The plan's runs in units of batch_runs (1 when settings.batch is off), made as they
-    are asked for (a plan may hold a million runs)."""
+def units(plan, settings, batch_runs=BATCH_RUNS, workers=1):
+    """The plan's runs in units of batch_runs, or fewer so that each of the workers has one
+    (1 when settings.batch is off), made as they are asked for (a plan may hold a million
+    runs)."""
     base = Base(plan.base.name, plan.base.text)
-    size = batch_runs if settings.batch else 1
+    size = max(1, min(batch_runs, -(-len(plan.runs) // max(1, workers)))) \
+        if settings.batch else 1
     for start in range(0, len(plan.runs), size):
         stop = min(start + size, len(plan.runs))
         yield Unit(base, tuple((i, plan.runs[i]) for i in range(start, stop)), settings)
@@ -70,7 +74,7 @@ def run(plan, settings, out, workers=1, scheduler=None, progress=None, header=()
     previous = {s: signal.signal(s, _stop_once) for s in (signal.SIGINT, signal.SIGTERM)} \
         if main else {}
     try:
-        work = units(plan, settings, batch_runs)
+        work = units(plan, settings, batch_runs, workers)
         with closing(_execute(work, workers, scheduler)) as finished:
             for results in finished:
                 outcome.results += results
@@ -84,12 +88,23 @@ def run(plan, settings, out, workers=1, scheduler=None, progress=None, header=()
     except _ClusterFailed as exc:
         outcome.problem = str(exc)
     finally:
+        if main:
+            _note_signals(outcome)
         try:
             writer.save(outcome.results)
         finally:
             for s, handler in previous.items():
                 signal.signal(s, handler)
     return outcome
+
+
+def _note_signals(outcome):
+    """While the table is written for the last time a signal is noted, not raised (raised,
+    it ended the sweep in a traceback with exit 1); the sweep then ends as interrupted."""
+    def note(signum, frame):
+        outcome.interrupted = outcome.interrupted or signal.Signals(signum).name
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, note)
 
 
 class _Writer:
