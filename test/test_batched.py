@@ -101,12 +101,14 @@ def test_the_runs_meet_their_events_at_their_own_times(runs):
 
 
 def test_a_runs_result_does_not_depend_on_its_companions():
-    """The same run in two batches of different companions (and of different sizes)."""
+    """The same run in batches of different companions and sizes, down to one (a batch
+    narrows to its live runs as runs end: the last run left is a batch of one)."""
     scenarios = _variants('conical', 3, seed=11)
     first = _together(scenarios, 800.0)
     second = _together([scenarios[2], scenarios[0]], 800.0)
     _same(first[0], second[1], 'run 0')
     _same(first[2], second[0], 'run 2')
+    _same(first[1], _together([scenarios[1]], 800.0)[0], 'run 1 in a batch of one')
 
 
 def test_a_run_that_leaves_the_bounds_fails_the_batch_and_alone_says_why():

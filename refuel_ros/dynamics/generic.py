@@ -1,5 +1,5 @@
 """Math that takes a float or an array of runs alike, so that a batch of runs evaluates the
-single run's own formulas (study/batch.py) and there is no second copy of any of them.
+single run's own formulas (simulation/batched.py) and there is no second copy of any of them.
 
 A quantity is a float (one run) or an (N,) array (N runs); vectors stay tuples of three of
 them, as in eom.py. Each function here is math's for a float, which keeps the single run at

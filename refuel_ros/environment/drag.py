@@ -14,7 +14,7 @@ def drag_force_torque(density, v_rel, facets, com, cd):
     this runs at every stage) or a FacetTable (a batch: every facet at once, in the same order).
     """
     speed = norm(v_rel)
-    one = is_scalar(speed)  # one run, or each argument an array of runs (study/batch.py)
+    one = is_scalar(speed)  # one run, or each argument an array of runs (simulation/batched.py)
     if one and (speed == 0.0 or density == 0.0):
         return ZERO, ZERO
     vx, vy, vz = v_rel

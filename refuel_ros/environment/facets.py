@@ -52,8 +52,16 @@ class FacetTable:
 
 
 def facet_sum(x):
-    """Σ over facets of an (F, N) array, in facet order (the single run's loop)."""
-    return np.add.reduce(np.asarray(x), axis=0)
+    """Σ over facets of an (F, N) array, in facet order (the single run's loop). numpy
+    reduces the first axis term by term, but an (F, 1) array is one contiguous row to it,
+    summed pairwise: a batch of one run adds its facets one by one instead."""
+    x = np.asarray(x)
+    if x.shape[1] > 1:
+        return np.add.reduce(x, axis=0)
+    total = x[0]
+    for row in x[1:]:
+        total = total + row
+    return total
 
 
 def _box_faces(size, center):

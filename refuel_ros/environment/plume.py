@@ -42,7 +42,7 @@ def impingement_force(thruster, facet):
     """
     d = sub(facet.centroid, thruster.position)
     distance = norm(d)
-    one = is_scalar(distance)  # one run, or each argument an array of runs (study/batch.py)
+    one = is_scalar(distance)  # one run, or each argument an array of runs (simulation/batched.py)
     if one and distance == 0.0:
         return ZERO
     seen = where(distance > 0.0, distance, 1.0)  # a batch: a facet at the nozzle takes none

@@ -14,7 +14,7 @@ def srp_force_torque(pressure, sun_body, facets, com):
     integrator stage) or a FacetTable (a batch of runs: every facet at once, the same terms
     summed in the same order).
     """
-    one = is_scalar(pressure)  # one run, or each argument an array of runs (study/batch.py)
+    one = is_scalar(pressure)  # one run, or each argument an array of runs (simulation/batched.py)
     if one and pressure == 0.0:
         return ZERO, ZERO
     if isinstance(facets, FacetTable):

@@ -85,6 +85,12 @@ def stacked_polynomial(sims):
     return poly
 
 
+def _shadow(stack):
+    """The stacked runs' shadow functions (simulation/adaptive.py's events), by boundary."""
+    env = stack.environment
+    return env.shadow_functions() if env is not None and 'srp' in env.sources else {}
+
+
 def _columns(rows):
     return tuple(np.array(rows, dtype=float).T)
 
@@ -101,34 +107,37 @@ def advance_many(sims, durations, sample_period, rtol=adaptive.RTOL, atol=adapti
             batch.next(j, p, None, out)
         while batch.columns.live.any():
             for j, result in batch.step():
-                batch.next(j, plans[j], result, out)
+                batch.next(j, plans[batch.run[j]], result, out)
+            batch.narrow()
     except (SimulationError, dop853.StepTooSmall) as exc:
         raise BatchFailed(str(exc)) from None
     return out
 
 
 class _Batch:
-    """The runs' solves in dop853.Columns, with rhs.rhs on the Stack as their derivative."""
+    """The runs' solves in dop853.Columns, with rhs.rhs on the Stack as their derivative.
+    Column j holds run ``run[j]``; runs that have ended leave the columns (``narrow``)."""
+
+    NARROW = 0.75  # the columns narrow to the live runs once fewer than this share is live
 
     def __init__(self, sims, rtol, atol):
         self.n, self.runs = len(sims[0]._state), len(sims)
+        self.sims, self.run = list(sims), np.arange(len(sims))
         self.stack = Stack(sims)
         self.rate = np.zeros(self.runs)  # each run's ṁ on its flow piece
         self.columns = dop853.Columns(self._fun, self.n, self.runs, rtol, atol)
         self.solves = [None] * self.runs
-        self.shadow = self.stack.environment.shadow_functions() \
-            if self.stack.environment is not None and 'srp' in self.stack.environment.sources \
-            else {}
+        self.shadow = _shadow(self.stack)
         self.g = {kind: np.ones(self.runs) for kind in self.shadow}  # events' last values
         self.direction = {kind: np.zeros(self.runs) for kind in self.shadow}
 
     def next(self, j, plan, result, out):
-        """Send run j's plan its result (None to start it) and start the Solve it asks next
-        (its f and first step from the run alone, as alone)."""
+        """Send column j's plan its result (None to start it) and start the Solve it asks
+        next (its f and first step from the run alone, as alone)."""
         try:
             request = next(plan) if result is None else plan.send(result)
         except StopIteration as end:
-            out[j] = end.value
+            out[self.run[j]] = end.value
             return
         if request.seg[2] != 0.0:
             raise ValueError('a batch runs constant flow pieces only')
@@ -142,6 +151,25 @@ class _Batch:
         for k, e in enumerate(events):  # the batch's copy of the events' state, by kind
             self.g[e.kind][j], self.direction[e.kind][j] = solve.g[k], e.direction
         self.solves[j] = solve
+
+    def narrow(self):
+        """Drop the columns of runs that have ended once they are many: a batch whose runs
+        end at different times (a Monte Carlo over the flow rate: 800 to 3000 s) would
+        otherwise evaluate them all to the end. Nothing else changes: every operation is a
+        run's own."""
+        live = self.columns.live
+        if not live.any() or np.count_nonzero(live) > self.NARROW * self.runs:
+            return
+        keep = np.flatnonzero(live)
+        self.runs, self.run = len(keep), self.run[keep]
+        self.sims = [self.sims[k] for k in keep]
+        self.solves = [self.solves[k] for k in keep]
+        self.stack = Stack(self.sims)
+        self.shadow = _shadow(self.stack)
+        self.rate = self.rate[keep]
+        self.g = {kind: g[keep] for kind, g in self.g.items()}
+        self.direction = {kind: d[keep] for kind, d in self.direction.items()}
+        self.columns = self.columns.taken(keep)
 
     def step(self):
         """One attempt of every live run; [(run, OdeResult)] of the solves that ended."""
@@ -198,16 +226,17 @@ class _Batch:
     def _fun(self, t, y):
         """rhs.rhs of every run at times t (N,) and states y (N·n,); BatchFailed where a
         run alone would stop (a state out of bounds, a derivative not finite)."""
-        state = tuple(y.reshape(self.runs, self.n).T)
+        rows = y.reshape(self.runs, self.n)
+        state = tuple(rows.T)
+        out = np.empty((self.runs, self.n))
         with np.errstate(all='ignore'):
-            d = adaptive.rhs.rhs(self.stack, t, state, self.rate, 0.0)
-            out = np.stack(np.broadcast_arrays(*d), axis=1).ravel()
+            out.T[:] = adaptive.rhs.rhs(self.stack, t, state, self.rate, 0.0)
             bad = not (np.isfinite(out).all() and np.isfinite(y).all()) \
-                or max(np.abs(state[4]).max(), np.abs(state[5]).max(),
-                       np.abs(state[6]).max()) > OMEGA_LIMIT
+                or np.abs(rows[:, 4:7]).max() > OMEGA_LIMIT
             if self.n > 8 and not bad:
-                r = np.sqrt(state[8] ** 2 + state[9] ** 2 + state[10] ** 2)
+                r = np.sqrt(np.add.reduce(rows[:, 8:11] * rows[:, 8:11], axis=1))
                 bad = r.min() < R_EARTH or r.max() > ORBIT_RADIUS_MAX
+        out = out.ravel()
         if bad:
             raise BatchFailed('a run left the bounds of a spacecraft')
         return out

@@ -28,24 +28,23 @@ class StepTooSmall(Exception):
     than spacing between numbers')."""
 
 
-def _nonzero(coefficients):
-    """(indices, coefficients) of the nonzero entries: a zero coefficient adds nothing."""
-    index = np.flatnonzero(coefficients)
-    return index, coefficients[index].reshape(-1, 1)
+def _row(coefficients):
+    """(how many leading stages, their coefficients as a column) of one combination."""
+    last = int(np.flatnonzero(coefficients)[-1]) + 1
+    return last, coefficients[:last].reshape(-1, 1)
 
 
-STAGE_ROWS = [_nonzero(a[:s]) for s, a in enumerate(DOP853.A[:STAGES]) if s] \
-    + [_nonzero(DOP853.B)]
-EXTRA_ROWS = [_nonzero(a[:s]) for s, a in enumerate(DOP853.A_EXTRA, start=STAGES + 1)]
-E5, E3 = _nonzero(DOP853.E5), _nonzero(DOP853.E3)
+STAGE_ROWS = [_row(a[:s]) for s, a in enumerate(DOP853.A[:STAGES]) if s] + [_row(DOP853.B)]
+EXTRA_ROWS = [_row(a[:s]) for s, a in enumerate(DOP853.A_EXTRA, start=STAGES + 1)]
+E5, E3 = _row(DOP853.E5), _row(DOP853.E3)
 D = DOP853.D.reshape(*DOP853.D.shape, 1)
 
 
 def _combine(K, row):
-    """Σ a_k K[k] over the row's nonzero coefficients, summed in order of k, elementwise
-    (numpy reduces the leading axis of a C-contiguous array term by term)."""
-    index, a = row
-    return np.add.reduce(K[index] * a, axis=0)
+    """Σ a_k K[k] over the row's stages, summed in order of k, elementwise (numpy reduces the
+    leading axis of a C-contiguous array term by term; a zero coefficient adds ±0)."""
+    last, a = row
+    return np.add.reduce(K[:last] * a, axis=0)
 
 
 class Columns:
@@ -60,6 +59,15 @@ class Columns:
         self.live = np.zeros(runs, dtype=bool)
         self.rejected = np.zeros(runs, dtype=bool)  # this step was rejected before
         self.K = np.empty((dop.N_STAGES_EXTENDED, n * runs))
+
+    def taken(self, keep):
+        """These Columns narrowed to the columns keep (in their order)."""
+        out = Columns(self.fun, self.n, len(keep), self.rtol, self.atol)
+        for name in ('t', 't_end', 'h_abs', 'live', 'rejected'):
+            setattr(out, name, getattr(self, name)[keep])
+        out.y = self.y.reshape(self.runs, self.n)[keep].ravel()
+        out.f = self.f.reshape(self.runs, self.n)[keep].ravel()
+        return out
 
     def cols(self, j):
         return slice(j * self.n, (j + 1) * self.n)
@@ -89,12 +97,11 @@ class Columns:
         scale = self.atol + np.maximum(np.abs(self.y), np.abs(y_new)) * self.rtol
         error = self._error_norm(h, scale)
         ok = live & (error < 1.0)
-        with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
-            grow = np.where(error == 0.0, MAX_FACTOR,
-                            np.minimum(MAX_FACTOR, SAFETY * error ** EXPONENT))
-            shrink = np.maximum(MIN_FACTOR, SAFETY * error ** EXPONENT)
-            grow = np.where(self.rejected, np.minimum(1.0, grow), grow)
-            self.h_abs = np.where(ok, np.abs(h) * grow, np.where(live, np.abs(h) * shrink, 0.0))
+        factor = SAFETY * np.where(error > 0.0, error, 1.0) ** EXPONENT
+        grow = np.where(error == 0.0, MAX_FACTOR, np.minimum(MAX_FACTOR, factor))
+        grow = np.where(self.rejected, np.minimum(1.0, grow), grow)
+        shrink = np.maximum(MIN_FACTOR, factor)
+        self.h_abs = np.abs(h) * np.where(ok, grow, np.where(live, shrink, 0.0))
         self.rejected = live & ~ok
         y_old = self.y
         if ok.any():
@@ -122,9 +129,8 @@ class Columns:
         e5 = np.sqrt(np.add.reduce(err5 * err5, axis=1)) ** 2  # as np.linalg.norm, squared
         e3 = np.sqrt(np.add.reduce(err3 * err3, axis=1)) ** 2
         denom = e5 + 0.01 * e3
-        with np.errstate(invalid='ignore', divide='ignore'):
-            norm = np.abs(h) * e5 / np.sqrt(denom * self.n)
-        return np.where((e5 == 0.0) & (e3 == 0.0), 0.0, norm)
+        zero = denom == 0.0  # e5 = e3 = 0: scipy's norm is 0
+        return np.where(zero, 0.0, np.abs(h) * e5 / np.sqrt(np.where(zero, 1.0, denom) * self.n))
 
     def dense(self, ok, t_old, y_old, h):
         """Dop853DenseOutput's F (7, N·n) of the runs ok just accepted (the three extra

@@ -86,7 +86,7 @@ def trajectory(sim, t, states, flows, controls, modes=None):
 def sample_of(sim, t, state, rate, control):
     """Outputs for one state; plain floats throughout (see rotation.py for why). Without
     parts the same lines take arrays for t, rate, each state and control component (many
-    samples at once: ``trajectory``, study/batch.py; dynamics/generic.py)."""
+    samples at once: ``trajectory``; dynamics/generic.py)."""
     q = unit(state[:4])
     omega, x = state[4:7], state[7]
     i6, idot6, _ = sim._poly.at(x, rate)

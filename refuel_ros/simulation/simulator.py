@@ -314,7 +314,7 @@ class Simulator:
         return sampling.sample(self)
 
     def _sample(self, t, state, rate, control):
-        """Outputs for one state (simulation/sampling.py; study/batch.py passes arrays)."""
+        """Outputs for one state (simulation/sampling.py; a batch passes arrays)."""
         return sampling.sample_of(self, t, state, rate, control)
 
     def trajectory(self, t, states, flows, controls, modes=None):
