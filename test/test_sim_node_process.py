@@ -1,5 +1,6 @@
 """sim_node as users start it: the console script in its own process, stopped by a signal."""
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -24,6 +25,11 @@ def _start(ros_domain, *ros_args, env=None, preexec_fn=None):
                             stdin=subprocess.DEVNULL)
 
 
+def _sim_time(status):
+    """The sim time (s) of the last status line ('t =    1.23 s  rtf ...  moved ...')."""
+    return float(re.search(r't = +([-0-9.e+]+) s', status.splitlines()[-1]).group(1))
+
+
 def _wait_for_line(proc, text, timeout=30.0):
     """Read the child's output until a line contains text; return everything read so far."""
     if not hasattr(proc, 'reader'):
@@ -36,8 +42,8 @@ def test_signal_stops_node_cleanly_and_finalises_recording(ros_domain, tmp_path,
     log = tmp_path / 'rec'
     proc = _start(ros_domain, '-p', 'real_time_factor:=0.0', '-p', f'record:={log}',
                   '-p', 'status_period_s:=0.2')
-    _wait_for_line(proc, 'moved')  # status lines: it is stepping
-    _wait_for_line(proc, 'moved')
+    while _sim_time(_wait_for_line(proc, 'moved')) < 0.5:  # its own status: 50 steps and
+        pass  # more (two status lines 0.4 s apart were 9 steps on a loaded machine)
     proc.send_signal(sig)
     out, _ = proc.communicate(timeout=30)
     assert proc.returncode == 0, out
