@@ -43,8 +43,10 @@ def test_scenarios_lists_descriptions(capsys):
     assert 'trmm_55 ' in capsys.readouterr().out
 
 
-def test_sweep_runs_each_value_and_writes_a_log_per_run(tmp_path, capsys):
+def test_sweep_runs_each_value_and_writes_a_log_per_run(tmp_path, capsys, monkeypatch):
     """With the environment on (batched in orbit): every value its row and its log."""
+    from refuel_ros.study import execute
+    monkeypatch.setattr(execute, 'MIN_BATCH', 2)  # in this process (--workers 1)
     assert main(['sweep', 'oe_astro_nextsat', '--set', 'transfer.rate=0.01,0.05',
                  '--duration', '1500', '--rate', '0.1', '--out', str(tmp_path), '--logs',
                  '--workers', '1']) == 0

@@ -260,7 +260,9 @@ def test_controller_runs_report_effort_with_and_without_transfer(tmp_path):
     assert float(row['torque_control_peak_nm']) > 0.0
 
 
-def test_a_unit_of_mixed_runs_batches_what_it_can_and_keeps_the_order():
+def test_a_unit_of_mixed_runs_batches_what_it_can_and_keeps_the_order(monkeypatch):
+    from refuel_ros.study import execute
+    monkeypatch.setattr(execute, 'MIN_BATCH', 2)  # two good runs make a batch here
     scenario = load_scenario('centaur_10')
     unit = Unit(Base(scenario.name, torque_free(scenario).text),
                 ((0, (('transfer.rate', 10.0),)), (1, (('bodies.0.mass', -5.0),)),

@@ -53,6 +53,9 @@ class Result:
     batched: bool
 
 
+MIN_BATCH = 16  # fewer runs go one at a time: numpy's per-call cost makes a batch of 2 to 8
+# in-orbit runs slower than the same runs alone (measured: 8 runs 0.9x, 256 runs 9x); a run's
+# row is the same either way, bit for bit
 BATCH_BYTES = 256 * 2 ** 20  # states and outputs of one integration (about 700 B per sample)
 SAMPLE_BYTES = 700
 
@@ -92,7 +95,8 @@ def _groups(cases, s):
 
 def _batch_or_single(cases, s):
     sims = [Simulator(sc) for _, pair, _ in cases for sc in pair] if s.batch else []
-    if len(sims) > 1 and all(batch.unbatchable(sim, s.loop, s.step) is None for sim in sims) \
+    if len(sims) >= MIN_BATCH and all(batch.unbatchable(sim, s.loop, s.step) is None
+                                      for sim in sims) \
             and batch.stackable(sims) is None:
         try:
             return _batched(cases, sims, s)
