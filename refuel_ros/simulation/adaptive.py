@@ -56,11 +56,17 @@ def solve(request, report=None):
     """One run's Solve, DOP853 (simulation/dop853.py: scipy's method, in a fixed order of
     summation so that a batch of runs rounds as each run alone); an OdeResult."""
     r = request
-    events = [partial(e, seg=r.seg) for e in r.events]
-    for wrapped, e in zip(events, r.events):
-        wrapped.direction = e.direction
     return dop853.solve_ivp(partial(ivp_rhs, r.sim, seg=r.seg, report=report), r.t0, r.y0,
-                            r.t_end, r.t_eval, events, r.rtol, r.atol)
+                            r.t_end, r.t_eval, bound_events(r), r.rtol, r.atol)
+
+
+def bound_events(request):
+    """The Solve's events as event(t, y) on its flow piece (solve_ivp's args), each with
+    its direction and shadow boundary (kind)."""
+    events = [partial(e, seg=request.seg) for e in request.events]
+    for wrapped, e in zip(events, request.events):
+        wrapped.direction, wrapped.kind = e.direction, e.kind
+    return events
 
 
 def plan(sim, duration, sample_period, rtol=RTOL, atol=ATOL):

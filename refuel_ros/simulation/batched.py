@@ -141,9 +141,7 @@ class _Batch:
             return
         if request.seg[2] != 0.0:
             raise ValueError('a batch runs constant flow pieces only')
-        events = [partial(e, seg=request.seg) for e in request.events]
-        for wrapped, e in zip(events, request.events):
-            wrapped.direction, wrapped.kind = e.direction, e.kind
+        events = adaptive.bound_events(request)
         self.rate[j] = request.seg[1]
         self.columns.start(j, request.t0, request.y0, request.t_end,
                            partial(adaptive.ivp_rhs, request.sim, seg=request.seg))
