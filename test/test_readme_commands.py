@@ -40,6 +40,7 @@ RULES = [
      r'\1duration_s:=3.0'),
     (r'^kill \$!$', r'\g<0>'),
     (r'^make study\b.*', None),  # minutes; test_study_report.py runs its reduced version
+    (r'^mkdir -p runs$', r'\g<0>'),
     (r'^\.venv/bin/dask (scheduler|worker) .* &$', r'\g<0>'),
     (r'^kill %[12] && wait %[12] \|\| true$', r'\g<0>'),
 ]
