@@ -52,8 +52,9 @@ def test_recorder_keeps_every_message_byte_identical(ros_context, tmp_path):
     first = sim.steps
     _spin_until(executor, lambda: sim.steps >= first + 200, tick=sim.tick)
     sim.paused = True
-    _spin_until(executor, lambda: all(recorder.bag._topics[t]['count'] >= 200 for t in topics
-                                      if t != '/clock'))
+    sent = sim.recording.recording.bag._topics  # the node's own count of what it published
+    _spin_until(executor, lambda: all(recorder.bag._topics[t]['count'] >= sent[t]['count']
+                                      for t in topics))
     sim.close()
     recorder.close()
     executor.shutdown()
