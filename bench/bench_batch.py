@@ -7,12 +7,18 @@
 3. A single run: simulation/dop853.py against scipy's solve_ivp on the same right-hand side
    (what adaptive runs used before), interleaved, CPU time.
 
+What libm costs the batch (dynamics/generic.py takes the C library's exp, sin, ... element by
+element): the in-orbit batch is timed again with numpy's own functions put in their place,
+unchecked (on an AVX-512 CPU they round differently).
+
 Each batch is checked against its runs alone (bit for bit) before it is timed.
 
     python bench/bench_batch.py [--runs 256] [--alone 8]
 """
 import argparse
+import contextlib
 import copy
+import importlib
 import time
 from functools import partial
 
@@ -52,6 +58,25 @@ def cpu(fn):
     return time.process_time() - t0, out
 
 
+@contextlib.contextmanager
+def numpy_math():
+    """generic.py's exp, sin, cos, asin, acos, atan2 replaced by numpy's, where imported."""
+    from refuel_ros.dynamics import generic
+    names = {'exp': np.exp, 'sin': np.sin, 'cos': np.cos, 'asin': np.arcsin,
+             'acos': np.arccos, '_atan2': np.arctan2}
+    modules = [importlib.import_module(f'refuel_ros.{m}') for m in (
+        'dynamics.generic', 'dynamics.rotation', 'environment.sun', 'environment.atmosphere',
+        'environment.magnetic')]
+    saved = [(m, n, getattr(m, n)) for m in modules for n in names if hasattr(m, n)]
+    for m, n, f in saved:
+        setattr(m, n, generic._either(f, names[n]) if n != '_atan2' else names[n])
+    try:
+        yield
+    finally:
+        for m, n, f in saved:
+            setattr(m, n, f)
+
+
 def monte_carlo(label, free, runs, alone_count):
     """The batch's CPU time per run against the runs alone: ALONE of them (spread over the
     draws) one at a time, scaled by simulated time (the draws' durations differ 4-fold)."""
@@ -70,6 +95,12 @@ def monte_carlo(label, free, runs, alone_count):
     print(f'{label}: {runs} runs of {min(durations):.0f}-{max(durations):.0f} s at 1 Hz; '
           f'alone {per_alone * 1e3:.0f} ms per run ({len(picked)} runs timed, per simulated '
           f'second), batched {per_batch * 1e3:.1f} ms per run: {per_alone / per_batch:.1f}x')
+    if not free:
+        with numpy_math():
+            unchecked, _ = cpu(lambda: advance_many([Simulator(s) for s in scenarios],
+                                                    durations, 1.0))
+        print(f'  the same batch with numpy\'s exp, sin, ... (unchecked): '
+              f'{unchecked / runs * 1e3:.1f} ms per run; libm costs {together / unchecked:.2f}x')
 
 
 def single(name, duration, repeats=3):

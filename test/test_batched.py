@@ -6,11 +6,10 @@ and whose flow stops and shadow crossings fall at different times.
 Oracle: the run alone (Simulator.advance). Bit for bit, not to a tolerance: DOP853's step
 control at rtol 1e-11 works at round-off, so a last-bit difference anywhere grows into a
 different step sequence (about 1e-9 in the attitude after 300 s, measured); only the same
-arithmetic gives the same run. That holds where numpy's transcendental functions round as
-the C library's do (checked below; a build whose numpy has its own sin or exp would differ).
+arithmetic gives the same run, on every CPU: dynamics/generic.py takes libm's exp, sin, ...
+on arrays too (numpy's are SIMD code with other last bits on AVX-512 machines).
 """
 import copy
-import math
 
 import numpy as np
 import pytest
@@ -20,13 +19,6 @@ from refuel_ros.simulation.batched import BatchFailed, advance_many, stackable
 from refuel_ros.environment.orbit import R_EARTH
 from refuel_ros.errors import SimulationError
 
-_PROBE = np.random.default_rng(0).uniform(-20.0, 20.0, 4000)
-LIBM = all(np.array_equal(f(_PROBE / k), [g(x / k) for x in _PROBE]) for f, g, k in (
-    (np.sin, math.sin, 1), (np.cos, math.cos, 1), (np.exp, math.exp, 1),
-    (np.arcsin, math.asin, 20), (np.arccos, math.acos, 20)))
-pytestmark = pytest.mark.skipif(not LIBM, reason="this numpy's sin/cos/exp/asin/acos round "
-                                "differently from the C library's: a batch equals its runs "
-                                "to round-off only")
 ARRAYS = ('t', 'quaternion', 'omega', 'euler_321', 'mass', 'com', 'inertia', 'fuel',
           'flow_rate', 'transferred', 'angular_momentum', 'rotational_energy', 'position',
           'velocity', 'in_shadow')
