@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Sweep throughput (issue 12): what a run costs in a 1-run sweep, in a 256-run Monte Carlo
-batched on one worker, with the mission environment on (runs one at a time), and the scaling
-from 1 to 2 Dask workers. Every figure is a ratio of times measured in this run.
+batched on one worker, torque-free and with the mission environment on, and the scaling
+from 1 to 2 Dask workers on the in-orbit Monte Carlo. Every figure is a ratio of times
+measured in this run.
 
-Usage: python bench/bench_study.py [--samples 256] [--env-samples 16] [--no-dask]
+Usage: python bench/bench_study.py [--samples 256] [--env-samples 256] [--no-dask]
 """
 import argparse
 import contextlib
@@ -62,13 +63,13 @@ def dask_scaling(scenario, samples):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--samples', type=int, default=256)
-    parser.add_argument('--env-samples', type=int, default=16)
+    parser.add_argument('--env-samples', type=int, default=256)
     parser.add_argument('--no-dask', action='store_true')
     args = parser.parse_args()
     mission = load_scenario(CASE)
     print(f'{CASE}: full transfer (16.8 t at 10 kg/s, 1848 s, 1 sample/s), DOP853 rtol 1e-11')
     per_run('torque-free, batched (1 worker)', torque_free(mission), args.samples)
-    per_run('mission environment (1 worker)', mission, args.env_samples)
+    per_run('mission environment, batched (1 worker)', mission, args.env_samples)
     if not args.no_dask:
         dask_scaling(mission, args.env_samples)
 
