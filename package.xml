@@ -22,12 +22,18 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- mcap and rosbags have no rosdep keys on every distro: pip installs them (setup.py). -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- the figures of refuel plot, refuel compare and make study -->
+  <exec_depend>python3-matplotlib</exec_depend>
+  <!-- mcap and zstandard have no rosdep key in ros/rosdistro (rosdep/python.yaml): after
+       rosdep install, `pip install mcap zstandard` (README; refuel_ros/startup.py says so). -->
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>python3-pytest-xdist</test_depend>
+  <test_depend>python3-jsonschema</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -24,6 +24,8 @@ setup(
         ('share/' + package_name + '/config', glob('config/*.yaml') + glob('config/*.json')),
         ('share/' + package_name + '/config/scenarios', glob('config/scenarios/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
+        # the reference the executables' --help points at (docs/node.md, docs/logs.md, ...)
+        ('share/' + package_name + '/docs', glob('docs/*.md')),
         # Executable shims so that `ros2 run` finds them after a plain `pip install .`
         # (pip ignores setup.cfg's install_scripts; colcon honours it).
         ('lib/' + package_name, glob('scripts/*')),
@@ -43,7 +45,7 @@ setup(
     options={'build': {'build_base': _scratch}, 'egg_info': {'egg_base': _scratch}},
     entry_points={
         'console_scripts': [
-            'refuel = refuel_ros.cli:main',
+            'refuel = refuel_ros.startup:refuel',
             'sim_node = refuel_ros.ros.entry:sim_node',
             'recorder_node = refuel_ros.ros.entry:recorder_node',
             'replay_node = refuel_ros.ros.entry:replay_node',

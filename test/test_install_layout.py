@@ -51,6 +51,7 @@ def _assert_ament_layout(prefix):
     assert (prefix / 'share/refuel_ros/package.xml').is_file()
     assert (prefix / 'share/refuel_ros/config/sim_node.yaml').is_file()
     assert (prefix / 'share/refuel_ros/config/scenarios/trmm_100.yaml').is_file()
+    assert (prefix / 'share/refuel_ros/docs/node.md').is_file()  # what --help cites
     exe = prefix / 'lib/refuel_ros/sim_node'
     assert exe.is_file() and os.access(exe, os.X_OK)
     return exe
@@ -87,6 +88,37 @@ def test_pip_install_places_shim_and_share_data(tmp_path, ros_domain):
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert (prefix / 'bin/sim_node').is_file()  # the console script, on PATH in a venv
     _run_node(_assert_ament_layout(prefix), prefix, ros_domain)
+
+
+DEBIAN_12_PIP = '23.0.1'  # what `python3 -m venv` gives on Debian 12 (python3-pip-whl)
+
+
+@pytest.mark.process
+def test_the_pip_of_debian_12_builds_a_wheel_with_console_scripts_in_bin(tmp_path, ros_domain):
+    """Issue 25: without a pyproject.toml, pip 23.0.1 (no `wheel` in a fresh venv) ran the
+    legacy `setup.py install`, and setup.cfg's install_scripts (colcon's layout) sent the
+    console scripts to lib/refuel_ros/ over the shims: `sim_node: command not found`. With
+    pyproject.toml it builds a wheel in isolation (setuptools and wheel from the index), as
+    the README's recipe then does."""
+    venv = tmp_path / 'venv'
+    subprocess.run([sys.executable, '-m', 'venv', str(venv)], check=True, timeout=120)
+    pip = [str(venv / 'bin/python'), '-m', 'pip', '--disable-pip-version-check']
+    proc = subprocess.run(pip + ['install', '--quiet', f'pip=={DEBIAN_12_PIP}'],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    version = subprocess.run(pip + ['--version'], capture_output=True, text=True, timeout=60)
+    assert version.stdout.startswith(f'pip {DEBIAN_12_PIP} ')
+    subprocess.run(pip + ['uninstall', '--quiet', '--yes', 'wheel'], capture_output=True,
+                   timeout=60)  # as in a fresh Debian venv: the legacy path needs it absent
+    proc = subprocess.run(pip + ['install', '--no-deps', str(_copy_source(tmp_path))],
+                          capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "legacy 'setup.py install'" not in proc.stdout + proc.stderr
+    for name in ('refuel', 'sim_node', 'recorder_node', 'replay_node', 'pd_controller'):
+        assert (venv / 'bin' / name).is_file(), name  # the console scripts, on PATH
+    for shim in (SOURCE / 'scripts').iterdir():  # what ros2 run finds, not a console script
+        assert (venv / 'lib/refuel_ros' / shim.name).read_text() == shim.read_text()
+    _assert_ament_layout(venv)
 
 
 def test_pip_install_does_not_pull_ros_wheels():

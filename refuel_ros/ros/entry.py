@@ -7,13 +7,21 @@ on to its duration). A signal now seen at any time after this line stops the nod
 import importlib
 import sys
 
+from ..startup import missing
 from .stopping import Signals
 from .usage import check_arguments, print_usage, wants_help
 
 
 def _run(module):
     signals = Signals().install()
-    node = importlib.import_module(f'refuel_ros.ros.{module}')
+    try:
+        node = importlib.import_module(f'refuel_ros.ros.{module}')
+    except ModuleNotFoundError as exc:
+        line = missing(exc, module)
+        if line is None:
+            raise
+        print(line, file=sys.stderr)
+        return 1
     if wants_help(sys.argv):
         return print_usage(node, module)
     status = check_arguments(sys.argv, module)
