@@ -12,6 +12,7 @@ sim_node:
     control_timeout_s: 1.0          # sim s after which a control torque drops to zero (0: never)
     max_control_torque: 10.0        # N·m, norm limit on control torques
     start_paused: false             # hold at step 0 until refuel/pause {data: false}
+    wait_for_subscribers: 0         # hold step 0 until every state topic has this many subscribers
     duration_s: 0.0                 # sim s to run; 0 = until stopped
     record: ''                      # log directory to write (rosbag2 MCAP); empty = none
     state_reliability: reliable     # QoS of state topics: reliable | best_effort

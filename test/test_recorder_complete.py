@@ -1,5 +1,6 @@
-"""recorder_node as users run it (processes, real DDS): started before sim_node it has the run
-from step 0, equal byte for byte to sim_node's own recording; started later it has every step
+"""recorder_node as users run it (processes, real DDS): started before sim_node (which holds
+step 0 until it matched: wait_for_subscribers:=1) it has the run from step 0, equal byte for
+byte to sim_node's own recording; started later it has every step
 from its start with no gap; killed, it loses at most about flush_period_s."""
 import os
 import signal
@@ -59,7 +60,7 @@ def _state_topics(truth):
 
 def _published(bag, topic):
     """A topic's CDR bytes in publishing order (the publisher's source timestamps): log time
-    is reception, and DDS may deliver a transient-local history after the first live sample."""
+    is reception, and DDS may deliver a retransmitted sample after a later one."""
     return [d for _, _, _, d in sorted(bag.records([topic]), key=lambda r: r[2])]
 
 
@@ -83,6 +84,7 @@ def test_recorder_started_first_has_every_step_from_step_0(ros_domain, tmp_path)
         # exit's wait for acknowledgements must cover (it left the markers out: 37 were lost)
         sim = Process(ros_domain, 'sim_node', '-p', 'duration_s:=4', '-p', f'record:={truth}',
                       '-p', 'status_period_s:=0.0', '-p', 'name_check_s:=0',
+                      '-p', 'wait_for_subscribers:=1',
                       '-p', 'markers_hz:=100.0')
         out, _ = sim.proc.communicate(timeout=120)  # ends at duration_s, once acked
         assert sim.proc.returncode == 0, out
@@ -120,7 +122,7 @@ def test_recorder_started_later_has_no_gap_from_its_start(ros_domain, tmp_path):
         assert sim.stop() == 0, ''.join(sim.lines)
     truth_bag, live_bag = BagReader(truth), BagReader(live)
     stamps = np.sort(_stamps(live_bag, '/refuel/attitude'))
-    assert stamps[0] > 0  # it came late: not from step 0 (history 20 steps)
+    assert stamps[0] > 0  # it came late: from its start, not from step 0
     assert set(np.diff(stamps)) == {10_000_000}  # every 10 ms step, no gap
     for topic in _state_topics(truth_bag):
         expected = [d for _, _, d in truth_bag.raw_messages([topic])]

@@ -33,24 +33,20 @@ def _spin_until(executor, predicate, tick=None, timeout=30.0):
 
 def test_recorder_keeps_every_message_byte_identical(ros_context, tmp_path):
     """sim_node records itself in-process (ground truth); recorder_node records over DDS:
-    200 steps later both hold the same messages, in order, none lost, from step 0 (the
-    recorder matched while the node held step 0, and is sent the transient-local history)."""
+    200 steps later both hold the same messages, in order, none lost, from step 0: the node
+    holds step 0 until every state topic has a subscriber (wait_for_subscribers:=1), as its
+    topics are volatile (a late subscriber gets the present, not a history)."""
     truth, live = tmp_path / 'truth', tmp_path / 'live'
     executor = SingleThreadedExecutor(context=ros_context)
     recorder = RecorderNode(context=ros_context, parameter_overrides=[
         Parameter('output', value=str(live)), Parameter('discovery_period_s', value=0.05)])
     sim = SimNode(context=ros_context, parameter_overrides=[
-        Parameter('real_time_factor', value=1.0), Parameter('record', value=str(truth))])
-    sim.paused = True  # hold until the recorder has found and matched every topic
+        Parameter('real_time_factor', value=1.0), Parameter('record', value=str(truth)),
+        Parameter('wait_for_subscribers', value=1)])
     executor.add_node(recorder)
     executor.add_node(sim)
     topics = [p.topic_name for p in sim.pubs.values()]
-    _spin_until(executor, lambda: all(t in recorder.subscribed for t in topics) and all(
-        p.get_subscription_count() > 0 for p in sim.pubs.values()))
-    sim.paused = False
-    sim.schedule_from_now()
-    first = sim.steps
-    _spin_until(executor, lambda: sim.steps >= first + 200, tick=sim.tick)
+    _spin_until(executor, lambda: sim.steps >= 200, tick=sim.tick)
     sim.paused = True
     sent = sim.recording.recording.bag._topics  # the node's own count of what it published
     _spin_until(executor, lambda: all(recorder.bag._topics[t]['count'] >= sent[t]['count']
@@ -242,3 +238,50 @@ def test_losses_before_a_topics_first_message_are_history_not_losses(ros_context
     finally:
         recorder.close()
         recorder.destroy_node()
+
+
+class _Counted:
+    """A file that counts the bytes read from it."""
+
+    def __init__(self, f, tally):
+        self._f, self._tally = f, tally
+
+    def read(self, n=-1):
+        data = self._f.read(n)
+        self._tally[0] += len(data)
+        return data
+
+    def __getattr__(self, name):
+        return getattr(self._f, name)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self._f.close()
+
+
+def test_replay_starts_without_reading_the_whole_log(ros_context, tmp_path, monkeypatch):
+    """Issue 25: replay_node read every message before the first (68 s on a 906 k-message
+    log). Its start-up work, bytes read until the first message is out, must not grow with
+    the log: measured on two logs 20x apart, by the bytes read, not by a clock."""
+    from refuel_ros.log import bag as bag_module
+    from refuel_ros.cli import main as cli
+    tally = [0]
+    real_open = bag_module.BagReader._open
+    monkeypatch.setattr(bag_module.BagReader, '_open',
+                        lambda self: _Counted(real_open(self), tally))
+    read = {}
+    for name, duration in (('short', '200'), ('long', '4000')):
+        assert cli(['simulate', 'oe_astro_nextsat', '--duration', duration, '--rate', '1',
+                    '--out', str(tmp_path / name)]) == 0
+        tally[0] = 0
+        replay = ReplayNode(context=ros_context, parameter_overrides=[
+            Parameter('log', value=str(tmp_path / name)), Parameter('rate', value=1e6)])
+        replay.tick()
+        assert replay.published >= 1
+        read[name] = tally[0]
+        size = next((tmp_path / name).glob('*.mcap')).stat().st_size
+        replay.destroy_node()
+    assert read['long'] < 0.25 * size  # not the file: its index and its first chunk
+    assert read['long'] < 3 * read['short']

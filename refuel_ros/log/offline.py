@@ -19,7 +19,7 @@ MARKERS_HZ = 10.0  # sim_node's default markers_hz (offline: per second of sim t
 
 def live_qos():
     """What sim_node offers on its state topics and /clock (defaults), as rosbag2 records it."""
-    return [qos_profile(reliable=True, transient_local=True, depth=STATE_DEPTH)]
+    return [qos_profile(reliable=True, transient_local=False, depth=STATE_DEPTH)]
 
 
 def absolute(topic):

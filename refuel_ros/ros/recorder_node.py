@@ -1,12 +1,12 @@
-"""recorder_node: record live topics from any publisher into a rosbag2 MCAP log (DESIGN.md §4).
+"""recorder_node: record live topics from any publisher into a rosbag2 MCAP log (docs/logs.md).
 
 Run:  ros2 run refuel_ros recorder_node --ros-args -p output:=runs/live
 
 Subscriptions are raw (the CDR bytes as received, no deserialise/re-serialise), with QoS
 matched to the publishers as rosbag2's recorder matches them (reliable only if every publisher
 offers it; transient_local only if every publisher offers it, and then the publisher's history
-arrives first: sim_node offers its state that way, so a recorder that matches late still has
-the run from step 0). Each topic's offered QoS is kept in the log as discovery reports it,
+arrives first). sim_node's state is volatile: for the run from step 0, start this first and
+sim_node with wait_for_subscribers:=1, which holds step 0 until every state topic matched. Each topic's offered QoS is kept in the log as discovery reports it,
 one entry per publisher. The graph is scanned every ``discovery_period_s`` so publishers that
 appear later are recorded too. Log time is the recorder's clock at reception (wall time, or
 sim time with use_sim_time:=true), as rosbag2 does; publish time is the DDS source timestamp.

@@ -1,4 +1,4 @@
-"""replay_node: republish a log's messages with their recorded timing (DESIGN.md §4).
+"""replay_node: republish a log's messages with their recorded timing (docs/logs.md).
 
 Run:  ros2 run refuel_ros replay_node --ros-args -p log:=runs/oe -p rate:=10.0
 
@@ -49,7 +49,8 @@ def _qos(bag, topic):
 
 
 class ReplayNode(Node):
-    """Publishes a log; `schedule` is the list of (offset_s, topic, bytes) it walks through."""
+    """Publishes a log as it reads it: the messages stream from the file in log-time order
+    (the MCAP chunk index), so start-up does not grow with the log's length."""
 
     def __init__(self, **kwargs):
         super().__init__('replay_node', **kwargs)
@@ -64,16 +65,25 @@ class ReplayNode(Node):
         self.loop = self.get_parameter('loop').value
         wanted = [t for t in self.get_parameter('topics').value if t]
         remap = dict(r.split(':=', 1) for r in self.get_parameter('remap').value if ':=' in r)
-        bag = BagReader(path)
-        self.schedule, self.pubs = self._load(bag, wanted, remap)
-        self.position = 0
+        self.bag = BagReader(path)
+        self.pubs = self._create_outputs(self.bag, wanted, remap)
+        self.total = sum(self.bag.counts.get(t, 0) for t in self.pubs)
         self.start = None
+        self.published = 0  # messages of this pass
         self.lateness = []  # actual − scheduled publish time of every message (s)
-        self.done = not self.schedule
-        self.get_logger().info(f'replaying {len(self.schedule)} messages of {path} at '
+        self._open_pass()
+        self.done = self.pending is None
+        self.get_logger().info(f'replaying {self.total} messages of {path} at '
                                f'{self.rate:g}x' + (', looping' if self.loop else ''))
 
-    def _load(self, bag, wanted, remap):
+    def _open_pass(self):
+        """Start reading the log from its first message (pending: the next one, or None)."""
+        self._reading = self.bag.raw_messages([t for t in self.pubs if t in self.bag.topics])
+        self.pending = next(self._reading, None)
+        self.t0 = self.pending[1] if self.pending else 0
+        self._last_offset = None
+
+    def _create_outputs(self, bag, wanted, remap):
         types = RclpyTypes()
         pubs = {}
         for topic, msgtype in bag.topics.items():
@@ -86,11 +96,7 @@ class ReplayNode(Node):
             self._synthetic_clock = True
         else:
             self._synthetic_clock = False
-        schedule = [(t_ns, topic, data) for topic, t_ns, data in bag.raw_messages(list(pubs))]
-        if not schedule:
-            return [], pubs
-        t0 = schedule[0][0]
-        return [((t - t0) * 1e-9, topic, data) for t, topic, data in schedule], pubs
+        return pubs
 
     def tick(self):
         """Publish every message now due; return seconds until the next one."""
@@ -99,22 +105,25 @@ class ReplayNode(Node):
         now = time.monotonic()
         if self.start is None:
             self.start = now
-        while self.position < len(self.schedule):
-            offset, topic, data = self.schedule[self.position]
+        while self.pending is not None:
+            topic, t_ns, data = self.pending
+            offset = (t_ns - self.t0) * 1e-9
             due = self.start + offset / self.rate
             if due > now:
                 return due - now
-            if self._synthetic_clock and (self.position == 0
-                                          or self.schedule[self.position - 1][0] != offset):
-                ns = int(round(offset * 1e9))
+            if self._synthetic_clock and offset != self._last_offset:
+                ns = t_ns - self.t0
                 clock = Clock()
                 clock.clock.sec, clock.clock.nanosec = divmod(ns, 1_000_000_000)
                 self.pubs[CLOCK].publish(clock)
             self.pubs[topic].publish(data)
             self.lateness.append(time.monotonic() - due)
-            self.position += 1
-        if self.loop:
-            self.position, self.start = 0, None
+            self.published += 1
+            self._last_offset = offset
+            self.pending = next(self._reading, None)
+        if self.loop and self.published:
+            self.start, self.published = None, 0
+            self._open_pass()
             return 0.0
         self.done = True
         self.get_logger().info('replay finished')

@@ -1,11 +1,11 @@
-"""sim_node: the docked-stack Simulator as a ROS 2 node (DESIGN.md §3).
+"""sim_node: the docked-stack Simulator as a ROS 2 node (docs/node.md).
 
 Run:  ros2 run refuel_ros sim_node [--ros-args -p scenario:=trmm_100 -p real_time_factor:=0]
 
 The node is a thin adapter: it owns a Simulator, steps it at ``rate_hz`` and publishes every
 output with header stamps in sim time (the value on /clock). It paces itself on the steady clock,
 never on sim time, so it must not be given use_sim_time. The integration loop runs in the main
-thread and spins the executor between steps (ROS2.md §2.4): this keeps a lockstep wait from
+thread and spins the executor between steps (docs/design.md): this keeps a lockstep wait from
 blocking the subscription that ends it.
 """
 # Read top to bottom: what the node declares (parameters: ros/sim_parameters.py), what it
@@ -77,6 +77,7 @@ class SimNode(Node):
                                  self.slosh_labels, self.sim.wheel_names)
         self.recording = RecordingSlot(
             self, p['record'], self.scenario, rate_hz=p['rate_hz'], lockstep=p['lockstep'],
+            integrator=f'RK4 dt={1.0 / p["rate_hz"]:g}',
             max_control_torque=p['max_control_torque'], control_timeout_s=p['control_timeout_s'])
         self.outputs = StateOutputs(self, p, builder, MarkerBuilder(self.types, self.scenario),
                                     self.recording)
@@ -95,9 +96,11 @@ class SimNode(Node):
         self.reset_run_state()
         self._ticked = False
         self.paused = p['start_paused']
-        self.outputs.publish(first)
+        self.first = first  # step 0, held until wait_for_subscribers are matched
+        self.wait_for_subscribers = p['wait_for_subscribers']
         self._publish_diagnostics()  # at once: a twin learns our age without waiting 1 s
         self._say_hello(p)
+        self._publish_first()
 
     def _warn_about_the_step(self, rate_hz):
         for problem in (slosh_step_problem(self.scenario, self.dt),
@@ -119,6 +122,8 @@ class SimNode(Node):
             f'{p["rate_hz"]:g} Hz, real_time_factor {self.rtf:g}'
             + (', lockstep' if self.lockstep.on else '')
             + (', paused until refuel/pause {data: false}' if self.paused else '')
+            + (f', step 0 held until every state topic has {self.wait_for_subscribers} '
+               'subscriber(s)' if self.wait_for_subscribers else '')
             + (f', recording to {p["record"]}' if self.recording.active else ''))
 
     # ----------------------------------------------------------------------------- the step
@@ -141,10 +146,28 @@ class SimNode(Node):
         wall0, step0 = self.schedule_origin
         return wall0 + (self.steps + 1 - step0) * self.dt / self.rtf
 
+    def _publish_first(self):
+        """Publish step 0 once every state topic has wait_for_subscribers matched readers
+        (DDS match counts: a reliable writer then keeps every sample for them); True once
+        published."""
+        if self.first is None:
+            return True
+        need = self.wait_for_subscribers
+        if need and any(pub.get_subscription_count() < need for pub in self.outputs.all()):
+            return False
+        if need:
+            self.get_logger().info(f'every state topic has {need} subscriber(s): step 0')
+        self.outputs.publish(self.first)
+        self.first = None
+        self.schedule_from_now()  # the run's clock starts at step 0, not at start-up
+        return True
+
     def tick(self):
         """Do what is due now (at most one step); return seconds until something is next due."""
         now = time.monotonic()
         self.name_check.poll(now)
+        if not self._publish_first():
+            return 0.01
         if not self._ticked:  # the schedule starts with the loop, not with __init__ (which
             self._ticked = True  # publishes step 0 and its markers first): no late first steps
             self.schedule_from_now()

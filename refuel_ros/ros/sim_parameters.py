@@ -40,6 +40,10 @@ PARAMETERS = {
                                             'torque or wheel command is dropped to zero '
                                             '(0: never)')),
     'max_control_torque': (10.0, _float_range(0.0, 1.0e6, 'control torque norm limit, N·m')),
+    'wait_for_subscribers': (0, describe(
+        'hold before step 0, publishing nothing, until every state topic has this many '
+        'matched subscribers (1: a recorder started first gets the run from step 0)',
+        integers=(0, 1000))),
     'start_paused': (False, ParameterDescriptor(
         description='hold at step 0 until refuel/pause is called with data: false (to set up '
         'recorders and viewers first)', read_only=True)),

@@ -19,7 +19,19 @@ def _bound(handler, node):
     return call
 
 
+def _holding(node, response):
+    """A refusal while step 0 waits for its subscribers (wait_for_subscribers), else None."""
+    if node.first is None:
+        return None
+    response.success = False
+    response.message = (f'step 0 is held until every state topic has '
+                        f'{node.wait_for_subscribers} subscriber(s)')
+    return response
+
+
 def on_reset(node, request, response):
+    if _holding(node, response):
+        return response
     t_before = node.sim.t
     node.recording.note_reset(stamp_ns(node.sim.t))  # resim must know the time base restarts
     node.sim.reset()
@@ -47,6 +59,8 @@ def on_pause(node, request, response):
 
 
 def on_step(node, request, response):
+    if _holding(node, response):
+        return response
     if not node.paused:
         response.success = False
         response.message = 'not paused: call refuel/pause with data: true first'

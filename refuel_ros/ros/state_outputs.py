@@ -27,11 +27,12 @@ class StateOutputs:
                        else ReliabilityPolicy.BEST_EFFORT)
         # Deep: a reliable reader that stalls (a recorder on a loaded machine) is re-sent what
         # it missed from this history; at depth 10 a 30 ms stall at 1 200 steps/s lost steps.
-        # Transient local: a recorder that matches after discovery (0.3-2.7 s here) is sent
-        # the history first, so it has the run from step 0. /clock alike: a best-effort,
-        # volatile clock subscriber (rclpy's) matches and is unaffected.
+        # Volatile: a late subscriber (ros2 topic echo, a controller) starts at the present.
+        # Transient local handed each one the whole history, 10 s old at 100 Hz, before the
+        # present (issue 25); a recorder started first has the run from step 0 by
+        # wait_for_subscribers instead (the node holds step 0 until it matched).
         self.state_qos = QoSProfile(depth=p['state_depth'], reliability=reliability,
-                                    durability=DurabilityPolicy.TRANSIENT_LOCAL)
+                                    durability=DurabilityPolicy.VOLATILE)
         self.topics = self._topics()
         self.pubs = {topic: node.create_publisher(node.types[msgtype], topic, self.state_qos)
                      for topic, msgtype in self.topics.items() if topic != CLOCK}
@@ -46,6 +47,10 @@ class StateOutputs:
         self.markers_sent = collections.deque(maxlen=1000)  # when they went out (monotonic)
         self.publish_refused = 0  # samples the middleware would not take (see send)
         self.sensor_messages = []  # this step's sensor messages (republished with its state)
+
+    def all(self):
+        """Every state publisher, /clock and refuel/markers included."""
+        return [*self.pubs.values(), self.markers_pub]
 
     def _topics(self):
         node = self.node
