@@ -9,6 +9,7 @@ import numpy as np
 
 from .simulation import RTOL
 from .errors import RefuelError, fold
+from .startup import missing
 from .control.gnc import ACTUATORS, FEEDBACKS, PD_DEFAULTS
 from .progress import Progress
 from .runs import check_run, default_duration, simulate
@@ -217,8 +218,7 @@ def cmd_plot(args):
 
 def cmd_compare(args):
     from .analysis.arrays import load_log
-    from .analysis.plots import rates, compare_figures, overlap, render
-    out = args.out or 'compare'
+    from .analysis.plots import rates, compare_figures, differences, overlap, render
     a, b = load_log(args.log_a), load_log(args.log_b)
     if rates(a) is None or rates(b) is None:
         raise RefuelError('the logs have no refuel/euler_321 or refuel/angular_velocity '
@@ -228,10 +228,16 @@ def cmd_compare(args):
         raise RefuelError('the logs cover no common sim time: nothing to compare')
     ta, tb = rates(a)[0], rates(b)[0]
     print(f'compared over t = {window[0]:g} to {window[1]:g} s, the sim time both logs '
-          f'cover (A: {ta[0]:g} to {ta[-1]:g} s, B: {tb[0]:g} to {tb[-1]:g} s)')
-    figures = compare_figures(a, b, _log_dir(args.log_a).name, _log_dir(args.log_b).name)
-    for path in render(figures, out):
-        print(path)
+          f'cover (A: {ta[0]:g} to {ta[-1]:g} s, B: {tb[0]:g} to {tb[-1]:g} s); B − A on A\'s '
+          'samples, B interpolated')
+    print(f'{"topic":28s} {"samples":>8s} {"largest |B − A|":>16s} {"unit":6s} axis   at t (s)')
+    for d in differences(a, b):
+        axis, value, t = d.largest()
+        print(f'{d.topic:28s} {len(d.ta):8d} {value:16.3e} {d.unit:6s} {axis:6s} {t:g}')
+    if args.out:
+        figures = compare_figures(a, b, _log_dir(args.log_a).name, _log_dir(args.log_b).name)
+        for path in render(figures, args.out):
+            print(path)
     return 0
 
 
@@ -290,9 +296,11 @@ def cmd_info(args):
     bag = BagReader(args.log)
     run = bag.metadata.get('refuel_ros', {})
     print(f'log       {bag.mcap_path}')
-    if run:
-        print(f'scenario  {run.get("scenario_name")}  ({run.get("generator", "?")}, '
-              f'{run.get("integrator", "?")})')
+    origin = ', '.join(str(run[k]) for k in ('generator', 'integrator') if run.get(k))
+    if run.get('scenario_name'):
+        print(f'scenario  {run["scenario_name"]}' + (f'  ({origin})' if origin else ''))
+    elif origin:
+        print(f'written   by {origin} (no scenario: live topics as received)')
     for topic, msgtype in sorted(bag.topics.items()):
         print(f'{bag.counts.get(topic, 0):8d}  {topic}  [{msgtype}]')
     return 0
@@ -383,10 +391,12 @@ def build_parser():
     plot.add_argument('log', help='log directory or .mcap file')
     plot.add_argument('--out', help='directory for the PNG files (default: LOG/plots)')
     plot.set_defaults(fn=cmd_plot)
-    compare = sub.add_parser('compare', help='PNG figures of the difference B − A of two logs')
+    compare = sub.add_parser('compare', help='the largest differences B − A of two logs, per '
+                             'topic (and their figures with --out)')
     compare.add_argument('log_a')
     compare.add_argument('log_b')
-    compare.add_argument('--out', help='directory for the PNG files (default: ./compare)')
+    compare.add_argument('--out', help='also draw the differences as PNG files in this '
+                         'directory (default: numbers only)')
     compare.set_defaults(fn=cmd_compare)
     export = sub.add_parser('export', help='one CSV file per topic')
     export.add_argument('log')
@@ -429,6 +439,12 @@ def main(argv=None):
     except KeyboardInterrupt:
         print('refuel: interrupted', file=sys.stderr)
         return 130
+    except ModuleNotFoundError as exc:  # an optional part (plots, Dask) or a broken install
+        line = missing(exc, 'refuel')
+        if line is None:
+            raise
+        print(line, file=sys.stderr)
+        return 2
     except BrokenPipeError:  # `refuel info LOG | head`: the reader left, nothing to report
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0

@@ -75,6 +75,27 @@ def test_compare_plots_the_difference_with_and_without_transfer(runs, tmp_path):
     assert (tmp_path / 'c' / 'compare_orientation.png').stat().st_size > 5000
 
 
+def test_compare_prints_the_largest_difference_of_each_topic_and_draws_only_when_asked(
+        runs, tmp_path, capsys, monkeypatch):
+    """Issue 25: compare printed file paths, no numbers, and wrote ./compare unasked.
+    Oracle: the trajectories' own ω and H, differenced here."""
+    (path_a, tr_a), (path_b, tr_b) = runs['still'], runs['transfer']
+    monkeypatch.chdir(tmp_path)
+    assert main(['compare', str(path_a), str(path_b)]) == 0
+    assert list(tmp_path.iterdir()) == []  # nothing written
+    rows = {line.split()[0]: line.split() for line in capsys.readouterr().out.splitlines()
+            if line.startswith('refuel/')}
+    dw = np.abs(tr_b.omega - tr_a.omega)
+    assert float(rows['refuel/angular_velocity'][2]) == pytest.approx(dw.max(), rel=1e-3)
+    assert rows['refuel/angular_velocity'][4] == ('ωx', 'ωy', 'ωz')[np.argmax(dw.max(axis=0))]
+    dh = np.abs(tr_b.angular_momentum - tr_a.angular_momentum).max()
+    assert float(rows['refuel/angular_momentum'][2]) == pytest.approx(dh, rel=1e-3)
+    assert set(rows) == {'refuel/euler_321', 'refuel/angular_velocity', 'refuel/angular_momentum'}
+    assert main(['compare', str(path_a), str(path_a)]) == 0  # a log against itself
+    assert all(float(line.split()[2]) == 0.0 for line in capsys.readouterr().out.splitlines()
+               if line.startswith('refuel/'))
+
+
 def test_export_csv_has_one_file_per_topic_with_the_values(runs, tmp_path):
     path, tr = runs['transfer']
     paths = export_csv(load_log(path), tmp_path)

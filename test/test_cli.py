@@ -94,3 +94,23 @@ def test_record_takes_paths_that_yaml_would_read_as_numbers(name, tmp_path, ros_
         proc.wait(timeout=60)
     assert proc.returncode == 0
     assert (tmp_path / name / 'metadata.yaml').is_file()
+
+
+def test_info_says_what_wrote_a_log_and_nothing_it_does_not_know(tmp_path, capsys):
+    """Issue 25: info printed `(sim_node, ?)` and, for a recorder's log, `scenario None`."""
+    from refuel_ros.log import BagWriter
+    from refuel_ros.log.offline import run_metadata
+    from refuel_ros.scenario import load_scenario
+    scenario = load_scenario('trmm_100')
+    logs = {'node': run_metadata(scenario, generator='sim_node', integrator='RK4 dt=0.01'),
+            'recorder': {'generator': 'recorder_node'}, 'bare': {}}
+    for name, meta in logs.items():
+        BagWriter(tmp_path / name, meta).close()
+    out = {}
+    for name in logs:
+        assert main(['info', str(tmp_path / name)]) == 0
+        out[name] = capsys.readouterr().out
+    assert 'scenario  trmm_100  (sim_node, RK4 dt=0.01)' in out['node']
+    assert 'written   by recorder_node (no scenario' in out['recorder']
+    assert 'None' not in ''.join(out.values()) and '?' not in ''.join(out.values())
+    assert out['bare'].startswith('log ') and len(out['bare'].splitlines()) == 1

@@ -21,7 +21,7 @@ from mcap.records import Chunk
 from refuel_ros.simulation import Simulator
 from refuel_ros.errors import LogWriteError, RefuelError
 from refuel_ros.log import BagReader, BagWriter, write_trajectory
-from refuel_ros.log.repair import repair
+from refuel_ros.log.repair import describe, repair
 from refuel_ros.log.stream import DamagedLog, records
 from refuel_ros.scenario import load_scenario
 
@@ -101,6 +101,17 @@ def test_a_second_repair_leaves_a_complete_log_alone(complete_log, tmp_path):
     second = repair(cut)
     assert second.action == 'complete' and second.messages == first.messages
     assert {name: _digest(cut / name) for name in _files(cut)} == digests
+
+
+def test_a_cleanly_closed_log_needs_no_repair_and_is_not_touched(complete_log, tmp_path):
+    """Issue 25: repair on an intact log said "rebuilt" and renamed it to .broken."""
+    log = tmp_path / 'intact'
+    shutil.copytree(complete_log, log)  # with its metadata.yaml, as the writer left it
+    digests = {name: _digest(log / name) for name in _files(log)}
+    result = repair(log)
+    assert result.action == 'complete' and result.kept_as is None
+    assert 'nothing to repair' in describe(result, log)
+    assert {name: _digest(log / name) for name in _files(log)} == digests  # no .broken
 
 
 def _repair_cli(log, fsize=None):

@@ -118,3 +118,27 @@ def test_plot_command_draws_every_figure(name, tmp_path):
     write_trajectory(tmp_path / 'x', Simulator(scenario).advance(100.0, 5.0), scenario)
     assert main(['plot', str(tmp_path / 'x')]) == 0
     assert len(list((tmp_path / 'x' / 'plots').glob('*.png'))) == 6
+
+
+def test_no_label_is_cut_off_the_saved_image(tmp_path):
+    """Issue 25: the ωz axis label of angular_velocity.png was clipped. Long tick labels
+    (many digits, as a slow drift has) widen the panels' left margin; every text of the
+    figure must lie inside the saved area."""
+    pytest.importorskip('matplotlib')
+    from matplotlib.transforms import Bbox
+    from refuel_ros.analysis.plots import draw
+    t = np.linspace(0.0, 3000.0, 500)
+    figure = Figure('drift', 'Angular velocity, stack axes', [
+        Panel(f'{axis} (rad/s)', [Series('ω', t, 0.0049970123 + 1e-9 * np.sin(t))])
+        for axis in ('ωx', 'ωy', 'ωz')])
+    fig = draw(figure)
+    renderer = fig.canvas.get_renderer()
+    saved = fig.get_tightbbox(renderer).padded(0.1)  # what savefig(bbox_inches='tight') keeps
+    texts = [t for ax in fig.axes for t in (ax.yaxis.label, *ax.get_yticklabels())
+             if t.get_text()]
+    assert texts
+    for text in texts:
+        box = Bbox(fig.dpi_scale_trans.inverted().transform(text.get_window_extent(renderer)))
+        assert saved.x0 <= box.x0 and box.x1 <= saved.x1, text.get_text()
+    import matplotlib.pyplot as plt
+    plt.close(fig)

@@ -110,7 +110,7 @@ def test_a_batch_no_run_is_integrated_more_loosely_than_alone():
 def test_the_sweep_falls_back_to_single_runs_and_says_so(tmp_path, capsys):
     assert main(['sweep', 'centaur_10_slosh', '--set', 'transfer.rate=0.05,0.1',
                  '--duration', '30', '--out', str(tmp_path), '--workers', '1']) == 0
-    assert 'one at a time (parts moving inside (slosh' in capsys.readouterr().err
+    assert 'one at a time: parts moving inside, slosh' in capsys.readouterr().err
     assert [r['status'] for r in _table(tmp_path / 'summary.csv')] == ['ok', 'ok']
 
 

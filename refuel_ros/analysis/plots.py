@@ -154,37 +154,69 @@ def overlap(a, b):
     return (start, end) if end >= start else None
 
 
-def compare_figures(a, b, label_a='A', label_b='B'):
-    """Figures of run b minus run a on a's time base (b interpolated), plus both overlaid,
-    over the sim time both runs cover only: holding one run's last value past its end would
-    be a difference no run had."""
+COMPARED = (('orientation', 'Euler angles', 'refuel/euler_321', 'deg', ('roll', 'pitch', 'yaw')),
+            ('angular_velocity', 'Angular velocity', 'refuel/angular_velocity', 'rad/s',
+             ('ωx', 'ωy', 'ωz')),
+            ('angular_momentum', 'Total angular momentum (eci)', 'refuel/angular_momentum',
+             'N·m·s', ('Hx', 'Hy', 'Hz')))
+
+
+@dataclass
+class Difference:
+    """Run b minus run a for one quantity, on a's time base (b interpolated), over the sim
+    time both cover."""
+    name: str
+    title: str
+    topic: str
+    unit: str
+    axes: tuple
+    ta: np.ndarray
+    ya: np.ndarray
+    tb: np.ndarray
+    yb: np.ndarray
+    diff: np.ndarray  # (len(ta), 3)
+
+    def largest(self):
+        """(axis, |B − A|, t) of the largest difference."""
+        k = np.unravel_index(np.argmax(np.abs(self.diff)), self.diff.shape)
+        return self.axes[k[1]], float(abs(self.diff[k])), float(self.ta[k[0]])
+
+
+def differences(a, b):
+    """[Difference] of every quantity both runs hold, over the sim time both cover only:
+    holding one run's last value past its end would be a difference no run had."""
     window = overlap(a, b)
-    if window is None:
-        return []
-    start, end = window
-    figures = []
-    for name, title, get, unit in (
-            ('orientation', 'Euler angles', euler_deg, 'deg'),
-            ('angular_velocity', 'Angular velocity', rates, 'rad/s'),
-            ('angular_momentum', 'Total angular momentum (eci)', momentum, 'N·m·s')):
-        ta_ya, tb_yb = get(a), get(b)
+    getters = {'orientation': euler_deg, 'angular_velocity': rates, 'angular_momentum': momentum}
+    out = []
+    for name, title, topic, unit, axes in COMPARED if window else ():
+        ta_ya, tb_yb = getters[name](a), getters[name](b)
         if ta_ya is None or tb_yb is None:
             continue
         (ta, ya), (tb, yb) = _within(*ta_ya, window), _within(*tb_yb, window)
+        if len(ta) == 0 or len(tb) == 0:
+            continue
         if unit == 'deg':  # the difference of two angles, wrapped: 179° − (−179°) is −2°
             diff = wrap_deg(np.column_stack([np.interp(ta, tb, np.unwrap(yb[:, i], period=360))
                                              for i in range(3)]) - ya)
         else:
             diff = np.column_stack([np.interp(ta, tb, yb[:, i]) for i in range(3)]) - ya
-        names = {'deg': ('roll', 'pitch', 'yaw'), 'rad/s': ('ωx', 'ωy', 'ωz')}.get(
-            unit, ('Hx', 'Hy', 'Hz'))
-        span = f'(both cover t = {start:g} to {end:g} s)'
-        figures.append(Figure(f'compare_{name}', f'{title}: {label_b} − {label_a} {span}', [
-            Panel(f'Δ{n} ({unit})', [Series(f'{label_b} − {label_a}', ta, diff[:, i])])
-            for i, n in enumerate(names)], scale=float(np.max(np.abs(ya), initial=0.0))))
-        figures.append(Figure(f'overlay_{name}', f'{title}: {label_a} and {label_b} {span}', [
-            Panel(f'{n} ({unit})', [Series(label_a, ta, ya[:, i]), Series(label_b, tb, yb[:, i])])
-            for i, n in enumerate(names)]))
+        out.append(Difference(name, title, topic, unit, axes, ta, ya, tb, yb, diff))
+    return out
+
+
+def compare_figures(a, b, label_a='A', label_b='B'):
+    """Figures of run b minus run a (differences()), plus both overlaid."""
+    window = overlap(a, b)
+    figures = []
+    for d in differences(a, b):
+        span = f'(both cover t = {window[0]:g} to {window[1]:g} s)'
+        figures.append(Figure(f'compare_{d.name}', f'{d.title}: {label_b} − {label_a} {span}', [
+            Panel(f'Δ{n} ({d.unit})', [Series(f'{label_b} − {label_a}', d.ta, d.diff[:, i])])
+            for i, n in enumerate(d.axes)], scale=float(np.max(np.abs(d.ya), initial=0.0))))
+        figures.append(Figure(f'overlay_{d.name}', f'{d.title}: {label_a} and {label_b} {span}', [
+            Panel(f'{n} ({d.unit})', [Series(label_a, d.ta, d.ya[:, i]),
+                                      Series(label_b, d.tb, d.yb[:, i])])
+            for i, n in enumerate(d.axes)]))
     return figures
 
 
@@ -200,7 +232,7 @@ def tidy(figure):
     for panel, peak in zip(figure.panels, peaks):
         panel.series = _merge_equal(panel.series)
         if reference == 0.0 or peak <= ROUNDOFF * reference:
-            panel.note = f'round-off only: |y| ≤ {peak:.1e}' if peak else 'zero'
+            panel.note = 'round-off only' if peak else 'zero'
             panel.ylim = (-max(reference, 1e-300), max(reference, 1e-300))
             continue
         values = np.concatenate([s.y for s in panel.series])
@@ -247,30 +279,40 @@ def render(figures, out_dir):
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     for fig_data in figures:
-        tidy(fig_data)
-        fig, axes = plt.subplots(len(fig_data.panels), 1, sharex=True, squeeze=False,
-                                 figsize=(9.5, 2.2 * len(fig_data.panels) + 0.8))
-        for ax, panel in zip(axes[:, 0], fig_data.panels):
-            for s in panel.series:
-                ax.plot(s.t, s.y, label=s.label, linewidth=1.0)
-            ax.set_ylabel(panel.ylabel)
-            ax.set_yscale(panel.yscale)
-            ax.grid(True, alpha=0.3)
-            if panel.ylim is not None:
-                ax.set_ylim(*panel.ylim)
-                if panel.yscale == 'linear':
-                    ax.ticklabel_format(axis='y', useOffset=False)
-            if panel.note:
-                ax.text(0.01, 0.92, panel.note, transform=ax.transAxes, fontsize='small',
-                        va='top', bbox={'facecolor': 'white', 'alpha': 0.8, 'pad': 2})
-            if len(panel.series) > 1 or '=' in panel.series[0].label:
-                # outside the axes, right: a legend never covers a curve
-                ax.legend(fontsize='small', loc='upper left', bbox_to_anchor=(1.01, 1.0))
-        axes[-1, 0].set_xlabel(fig_data.xlabel)
-        fig.suptitle(fig_data.title)
-        fig.tight_layout()
+        fig = draw(fig_data)
         path = out_dir / f'{fig_data.name}.png'
-        fig.savefig(path, dpi=100)
+        # 'tight': the saved area grows to hold every label (a long tick label clipped ωz's)
+        fig.savefig(path, dpi=100, bbox_inches='tight', pad_inches=0.1)
         plt.close(fig)
         paths.append(path)
     return paths
+
+
+def draw(fig_data):
+    """The matplotlib figure of a Figure (tidied first)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    tidy(fig_data)
+    fig, axes = plt.subplots(len(fig_data.panels), 1, sharex=True, squeeze=False,
+                             figsize=(9.5, 2.2 * len(fig_data.panels) + 0.8))
+    for ax, panel in zip(axes[:, 0], fig_data.panels):
+        for s in panel.series:
+            ax.plot(s.t, s.y, label=s.label, linewidth=1.0)
+        ax.set_ylabel(panel.ylabel)
+        ax.set_yscale(panel.yscale)
+        ax.grid(True, alpha=0.3)
+        if panel.ylim is not None:
+            ax.set_ylim(*panel.ylim)
+        if panel.yscale == 'linear':  # 0.0100041, not "1e-6+1e-2" above the axis
+            ax.ticklabel_format(axis='y', useOffset=False)
+        if panel.note:
+            ax.text(0.01, 0.92, panel.note, transform=ax.transAxes, fontsize='small',
+                    va='top', bbox={'facecolor': 'white', 'alpha': 0.8, 'pad': 2})
+        if len(panel.series) > 1 or '=' in panel.series[0].label:
+            # outside the axes, right: a legend never covers a curve
+            ax.legend(fontsize='small', loc='upper left', bbox_to_anchor=(1.01, 1.0))
+    axes[-1, 0].set_xlabel(fig_data.xlabel)
+    fig.suptitle(fig_data.title)
+    fig.tight_layout()
+    return fig

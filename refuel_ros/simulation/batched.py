@@ -36,7 +36,7 @@ def unbatchable(sim):
     """Why sim cannot join an adaptive batch (a short phrase), or None. The loop, sensors
     and fixed steps are the caller's to refuse (study/execute.py)."""
     if sim.parts:
-        return 'parts moving inside (' + ', '.join(p.name for p in sim.parts) + ')'
+        return 'parts moving inside, ' + ', '.join(p.name for p in sim.parts)
     if sim.ramp_s > 0.0:
         return 'a flow ramp'
     return None

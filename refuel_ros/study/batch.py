@@ -11,7 +11,7 @@ def unbatchable(sim, loop=None, step=None):
     if loop:
         return 'a controller in the loop'
     if step:
-        return 'a fixed --step (the batch is adaptive)'
+        return 'a fixed --step, and the batch is adaptive'
     if SensorSuite(sim.scenario.sensors).present:
         return 'sensors'
     return batched.unbatchable(sim)

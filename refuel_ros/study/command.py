@@ -30,7 +30,7 @@ def sweep_command(scenario, out, sets=(), varies=(), samples=0, seed=0, settings
     check_run(duration, settings.rate_hz, settings.step, settings.rtol)
     reason = batch.unbatchable(Simulator(nominal), settings.loop, settings.step)
     if reason:
-        print(f'refuel: note: the runs go one at a time ({reason}): no batched integration',
+        print(f'refuel: note: no batched integration, the runs go one at a time: {reason}',
               file=sys.stderr)
         settings = replace(settings, batch=False)
     out = Path(out)
