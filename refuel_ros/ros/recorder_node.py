@@ -6,9 +6,10 @@ Subscriptions are raw (the CDR bytes as received, no deserialise/re-serialise), 
 matched to the publishers as rosbag2's recorder matches them (reliable only if every publisher
 offers it; transient_local only if every publisher offers it, and then the publisher's history
 arrives first). sim_node's state is volatile: for the run from step 0, start this first and
-sim_node with wait_for_subscribers:=1, which holds step 0 until every state topic matched. Each topic's offered QoS is kept in the log as discovery reports it,
-one entry per publisher. The graph is scanned every ``discovery_period_s`` so publishers that
-appear later are recorded too. Log time is the recorder's clock at reception (wall time, or
+sim_node with wait_for_subscribers:=1, which holds step 0 until every state topic matched.
+Each topic's offered QoS is kept in the log as discovery reports it, one entry per publisher.
+The graph is scanned every ``discovery_period_s`` so publishers that appear later are
+recorded too. Log time is the recorder's clock at reception (wall time, or
 sim time with use_sim_time:=true), as rosbag2 does; publish time is the DDS source timestamp.
 The open chunk is closed every ``flush_period_s`` (wall), so a SIGKILL loses at most that
 much: ``refuel log repair`` rebuilds the log from the chunks on disk. SIGINT/SIGTERM finalise.

@@ -8,26 +8,20 @@ tool would get. --quick runs a reduced version (two cases, short runs, few sampl
 test suite; its document says so at the top.
 """
 import argparse
-import contextlib
-import csv
-import io
 import math
-import shutil
+import sys
 import tempfile
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..analysis.arrays import find, load_log
-from ..analysis.plots import Figure, Panel, Series, render
-from ..control.gnc import PD_DEFAULTS
+from ..analysis.plots import Figure, Panel, Series
 from ..dynamics.stack import mass_model
-from ..runs import default_duration
 from ..scenario import load_scenario
-from .cases import MISSION_CASES, torque_free, variant
-from .command import sweep_command
-from .execute import Settings
+from .cases import torque_free
+from .control_effort import effort_section
+from .document import QUICK, Size, Study, SweepFailed, g8 as _g, number
 from .metrics import attitude_angle, rms
 
 TITLES = {'oe_astro_nextsat': 'Orbital Express: ASTRO refuels NextSat',
@@ -45,65 +39,7 @@ MC_VARY = (('bodies.0.mass', 'normal(700,35)', 'ASTRO dry mass, kg [P]: 5 %'),
            ('attitude.angular_velocity.2', 'normal(0.005,0.001)', 'initial ω_z, rad/s [P]'),
            ('transfer.rate', 'uniform(0.005,0.02)', 'flow rate, kg/s [P]'),
            ('environment.drag.cd', 'normal(2.2,0.1)', 'drag coefficient [P]'))
-FLOW_CASE, FLOW_RATES = 'centaur_10', (0.5, 1.0, 2.5, 5.0, 10.0)
-EFFORT_CASES = ('oe_astro_nextsat', 'trmm_85', 'centaur_10')
-
-
-@dataclass(frozen=True)
-class Size:
-    """How much of the study runs (the full one, or --quick's)."""
-
-    cases: tuple = MISSION_CASES
-    duration: float = None  # None: each run's transfer + 10 %
-    rates: tuple = FLOW_RATES
-    mc_samples: int = 64
-    mc_free_samples: int = 1024
-    effort_cases: tuple = EFFORT_CASES
-    effort_duration: float = None
-    quick: bool = False
-
-
-QUICK = Size(cases=('oe_astro_nextsat', 'centaur_10'), duration=60.0, rates=(2.5, 10.0),
-             mc_samples=4, mc_free_samples=16, effort_cases=('oe_astro_nextsat',),
-             effort_duration=30.0, quick=True)
-
-
-class Study:
-    """The runs of the study (sweeps into a work directory) and the document's lines."""
-
-    def __init__(self, out, work, size, workers):
-        self.out, self.work, self.size, self.workers = Path(out), Path(work), size, workers
-        self.figures = self.out / 'study'
-        self.lines = []
-
-    def sweep(self, tag, scenario, sets=(), varies=(), samples=0, **settings):
-        """Rows of `refuel sweep` (dicts of summary.csv) and its directory."""
-        out = self.work / tag
-        shutil.rmtree(out, ignore_errors=True)
-        settings.setdefault('duration', self.size.duration)
-        if settings.get('logs'):
-            settings['logs'] = str(out / 'logs')
-        with contextlib.redirect_stdout(io.StringIO()), \
-                contextlib.redirect_stderr(io.StringIO()):
-            status = sweep_command(scenario, out, sets, varies, samples, seed=2026,
-                                   settings=Settings(**settings), workers=self.workers)
-        if status != 0:
-            raise RuntimeError(f'the sweep {tag} ended with status {status}')
-        with open(out / 'summary.csv', newline='') as f:
-            return list(csv.DictReader(f)), out
-
-    def add(self, *lines):
-        self.lines.extend(lines)
-
-    def figure(self, figure):
-        """Render figure into docs/study/ and link it."""
-        path = render([figure], self.figures)[0]
-        self.add(f'![{figure.title}](study/{path.name})', '')
-
-
-def number(row, key):
-    value = row.get(key, '')
-    return float(value) if value not in ('', None) else math.nan
+FLOW_CASE = 'centaur_10'
 
 
 def inertia_ends(scenario, moved):
@@ -116,19 +52,6 @@ def inertia_ends(scenario, moved):
     fuel[scenario.tank_index(tr.source)] -= moved
     fuel[scenario.tank_index(tr.target)] += moved
     return start, model.properties(fuel).inertia
-
-
-def reversed_flow(scenario):
-    """The same stack after its transfer, flowing the same amount back (light to heavy where
-    the thesis case flows heavy to light)."""
-    def edit(data):
-        tr = data['transfer']
-        tanks = {t['name']: t for t in data['tanks']}
-        amount = tr.get('amount') or tanks[tr['from']]['fuel']
-        tanks[tr['from']]['fuel'] -= amount
-        tanks[tr['to']]['fuel'] += amount
-        tr['from'], tr['to'] = tr['to'], tr['from']
-    return variant(scenario, 'reversed', edit)
 
 
 # ----------------------------------------------------------------------------- sections
@@ -283,10 +206,6 @@ def _seconds(row):
     return 'never' if t != t else f'{t:g} s'
 
 
-def _g(value, digits=8):
-    return '—' if value != value else f'{value:.{digits}g}'
-
-
 def findings(study, row, free_row, baseline, start, end, with_tr):
     mass = find(with_tr, 'refuel/mass_properties')
     iyy = mass.fields['inertia'][:, 1, 1]
@@ -420,64 +339,16 @@ def monte_carlo_section(study):
                    np.arange(1, len(alone) + 1) / len(alone))])], xlabel='ω_y(T)/ω_y(0)'))
 
 
-def effort_section(study):
-    s = study.size
-    loops = (('rate damping, torque-free (kp = 0)', True, 0.0),
-             ('attitude hold in orbit (PD)', False, PD_DEFAULTS['kp']))
-    study.add('## Control effort with and without transfer', '',
-              'The example controller in the loop (`--controller pd`, ideal torque, true '
-              'state, 10 Hz, RK4 at 0.1 s), each run against its baseline. Effort is ∫|τ_c| dt. '
-              'The thesis cases flow heavy to light; *reversed* is the same stack after its '
-              'transfer, the same amount flowing back.', '',
-              '| case | flow | loop | effort with transfer N·m·s | without | change |',
-              '|---|---|---|---|---|---|')
-    changes = []
-    for name in s.effort_cases:
-        forward = load_scenario(name)
-        for label, scenario in (('thesis', forward), ('reversed', reversed_flow(forward))):
-            for loop_name, free, kp in loops:
-                base = torque_free(scenario) if free else scenario
-                loop = {'controller': 'pd', 'actuator': 'torque', 'feedback': 'truth',
-                        'kp': kp, 'kd': PD_DEFAULTS['kd'], 'k_null': PD_DEFAULTS['k_null'],
-                        'control_hz': 10.0, 'max_control_torque': 10.0}
-                duration = s.effort_duration or default_duration(scenario)
-                rows, _ = study.sweep(f'effort_{name}_{label}_{int(free)}', base, step=0.1,
-                                      loop=loop, baseline=True, duration=duration)
-                row = rows[0]
-                a = number(row, 'effort_torque_integral_nms')
-                b = number(row, 'baseline_effort_torque_integral_nms')
-                changes.append((name, label, free, a / b - 1))
-                study.add(f'| `{name}` | {label} | {loop_name} | {a:.6g} | {b:.6g} | '
-                          f'{100 * (a / b - 1):+.2f} % |')
-    study.add('', conclusion(changes), '')
-
-
-def conclusion(changes):
-    """The answer the effort table gives, written from it (a change within ±1 % counts as
-    none)."""
-    def group(direction, free):
-        picked = [(n, c) for n, d, f, c in changes if d == direction and f == free]
-        lower = [f'`{n}` {100 * c:+.1f} %' for n, c in picked if c < -0.01]
-        higher = [f'`{n}` {100 * c:+.1f} %' for n, c in picked if c > 0.01]
-        same = [f'`{n}`' for n, c in picked if abs(c) <= 0.01]
-        parts = ([f'lower in {", ".join(lower)}'] if lower else []) + (
-            [f'higher in {", ".join(higher)}'] if higher else []) + (
-            [f'within ±1 % in {", ".join(same)}'] if same else [])
-        return '; '.join(parts) or 'not run', bool(lower)
-    text = ['**Does the data support the thesis?**']
-    answers = []
-    for free, what in ((True, 'rate damping of the free motion'),
-                       (False, 'attitude hold in orbit')):
-        forward, forward_lower = group('thesis', free)
-        back, back_lower = group('reversed', free)
-        text.append(f'{what[0].upper()}{what[1:]}: the effort is {forward} with the '
-                    f'thesis\'s flow; {back} reversed.')
-        where = [d for d, yes in (('the thesis\'s flow', forward_lower),
-                                  ('the reversed flow', back_lower)) if yes]
-        answers.append(f'for {what} with {" and ".join(where)}, in the cases named lower'
-                       if where else f'not for {what}')
-    text.append(f'The transfer lowers the effort {answers[0]}; {answers[1]}.')
-    return ' '.join(text)
+def build(study):
+    introduction(study)
+    for name in study.size.cases:
+        mission_section(study, name)
+        print(f'study: {name} done', flush=True)
+    flow_rate_section(study)
+    print('study: flow rate done', flush=True)
+    monte_carlo_section(study)
+    print('study: Monte Carlo done', flush=True)
+    effort_section(study)
 
 
 def main(argv=None):
@@ -488,22 +359,20 @@ def main(argv=None):
     parser.add_argument('--workers', type=int, default=None)
     parser.add_argument('--work', help='directory for the sweeps (default: a temporary one)')
     args = parser.parse_args(argv)
-    size = QUICK if args.quick else Size()
     out = Path(args.out)
-    shutil.rmtree(out / 'study', ignore_errors=True)
     with tempfile.TemporaryDirectory() as tmp:
-        study = Study(out, args.work or tmp, size, args.workers)
-        introduction(study)
-        for name in size.cases:
-            mission_section(study, name)
-            print(f'study: {name} done', flush=True)
-        flow_rate_section(study)
-        print('study: flow rate done', flush=True)
-        monte_carlo_section(study)
-        print('study: Monte Carlo done', flush=True)
-        effort_section(study)
-    (out / 'study.md').write_text('\n'.join(study.lines).rstrip('\n') + '\n')
-    print(f'study: {out / "study.md"} and {len(list((out / "study").glob("*.png")))} figures')
+        study = Study(out, args.work or tmp, QUICK if args.quick else Size(), args.workers)
+        try:
+            build(study)
+        except (KeyboardInterrupt, SweepFailed) as exc:
+            study.abandon()
+            status = 1 if isinstance(exc, SweepFailed) and exc.status != 130 else 130
+            why = 'interrupted' if status == 130 else str(exc)
+            print(f'study: {why}; {out / "study.md"} and {out / "study"}/ are as they were',
+                  file=sys.stderr)
+            return status
+        figures = study.finish()
+    print(f'study: {out / "study.md"} and {figures} figures')
     return 0
 
 

@@ -150,7 +150,7 @@ def _execute(work, workers, scheduler):
         yield from _local(work, workers)
 
 
-def _worker_setup(sweep_pid):
+def worker_setup(sweep_pid):
     """Worker processes leave SIGINT to the sweep, which stops them, and leave when the sweep
     is gone however it ended (kill -9 too): a forkserver's workers hold each other's pipes
     open, so nothing else would tell them."""
@@ -180,7 +180,7 @@ def _alive(pid):
             return False
 
 
-def _context():
+def context():
     """forkserver where there is one: workers forked from a clean server, not from a caller
     that may hold threads (rclpy's, a test runner's) whose locks a fork would copy held."""
     methods = multiprocessing.get_all_start_methods()
@@ -206,8 +206,8 @@ def _windowed(submit, done, work, window):
 
 
 def _local(work, workers):
-    pool = cf.ProcessPoolExecutor(max_workers=workers, initializer=_worker_setup,
-                                  initargs=(os.getpid(),), mp_context=_context())
+    pool = cf.ProcessPoolExecutor(max_workers=workers, initializer=worker_setup,
+                                  initargs=(os.getpid(),), mp_context=context())
     try:
         for future in _windowed(lambda u: pool.submit(run_unit, u), cf.as_completed, work,
                                 IN_FLIGHT * workers):
