@@ -26,7 +26,7 @@
   <!-- the figures of refuel plot, refuel compare and make study -->
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- mcap and zstandard have no rosdep key in ros/rosdistro (rosdep/python.yaml): after
-       rosdep install, `pip install mcap zstandard` (README; refuel_ros/startup.py says so). -->
+       rosdep install, `pip install mcap zstandard` (README; refuel_ros/dependencies.py says so). -->
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>

@@ -9,7 +9,7 @@ import numpy as np
 
 from .simulation import RTOL
 from .errors import RefuelError, fold
-from .startup import missing
+from .dependencies import missing
 from .control.gnc import ACTUATORS, FEEDBACKS, PD_DEFAULTS
 from .progress import Progress
 from .runs import check_run, default_duration, simulate

@@ -126,4 +126,4 @@ def test_a_missing_package_is_one_line_saying_how_to_install_it(tmp_path, exe, a
     assert 'Traceback' not in out.stderr and out.stdout == ''
     assert out.stderr.strip().splitlines() == [
         f'{exe}: the Python package {package!r} is not installed: ' + __import__(
-            'refuel_ros.startup', fromlist=['INSTALL']).INSTALL[package]]
+            'refuel_ros.dependencies', fromlist=['INSTALL']).INSTALL[package]]

@@ -66,7 +66,8 @@ def test_the_packages_import_each_other_in_one_direction():
         done.add(unit)
     for unit in sorted(graph):
         visit(unit)
-    assert [u for u, deps in graph.items() if 'cli' in deps] == ['__main__']  # python -m
+    # the console script and python -m: __main__ -> startup -> cli
+    assert [u for u, deps in graph.items() if 'cli' in deps] == ['startup']
 
 
 def test_simulation_files_read_in_one_sitting():

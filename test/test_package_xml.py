@@ -1,11 +1,11 @@
 """package.xml declares every runtime dependency that has a rosdep key, each key one that
 ros/rosdistro holds (test/data/rosdep_keys.txt: the keys as found there, with the commit), and
-the ones without a key are said to the user (README, refuel_ros/startup.py)."""
+the ones without a key are said to the user (README, refuel_ros/dependencies.py)."""
 import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from refuel_ros.startup import INSTALL
+from refuel_ros.dependencies import INSTALL
 
 ROOT = Path(__file__).resolve().parents[1]
 # setup.py's install_requires -> the rosdep key it has (None: none in rosdistro)
@@ -40,7 +40,7 @@ def test_every_runtime_requirement_is_a_declared_key_or_said_to_have_none():
     for requirement in _install_requires():
         assert requirement in KEYS, f'{requirement}: which rosdep key?'
         key = KEYS[requirement]
-        if key is None:  # no key: startup.py's line and the README say how to install it
+        if key is None:  # no key: dependencies.py's line and the README say how to install it
             assert 'no rosdep key' in INSTALL[requirement]
             assert requirement in (ROOT / 'README.md').read_text()
         elif key != 'build':

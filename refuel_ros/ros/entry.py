@@ -7,7 +7,7 @@ on to its duration). A signal now seen at any time after this line stops the nod
 import importlib
 import sys
 
-from ..startup import missing
+from ..dependencies import missing
 from .stopping import Signals
 from .usage import check_arguments, print_usage, wants_help
 
