@@ -206,8 +206,9 @@ def test_a_full_disk_stops_recorder_node_with_one_line(ros_domain, tmp_path):
     log = tmp_path / 'rec'
     env = dict(os.environ, ROS_DOMAIN_ID=str(ros_domain))
 
-    def small_disk():
-        resource.setrlimit(resource.RLIMIT_FSIZE, (1 << 18, 1 << 18))
+    def small_disk():  # room for the first chunk (at most 1 MiB and a message) whatever the
+        # machine's speed: at 256 KiB a fast one filled the disk inside it, before any flush
+        resource.setrlimit(resource.RLIMIT_FSIZE, (1 << 21, 1 << 21))
     recorder = subprocess.Popen(
         [os.path.join(os.path.dirname(sys.executable), 'recorder_node'), '--ros-args',
          '-p', f'output:={log}', '-p', 'discovery_period_s:=0.1'], env=env,
