@@ -209,6 +209,20 @@ def test_pause_step_and_reset_services(harness):
     assert h.node.sim.t < 0.1 and h.node.sim.transferred < 0.001
 
 
+def test_a_reset_while_paused_stays_paused(harness):
+    """Issue 22: refuel/reset while paused resumed the run, unasked."""
+    h = harness(real_time_factor=0.0)
+    h.spin_until(lambda: h.node.steps >= 20)
+    assert h.call(SetBool, 'refuel/pause', SetBool.Request(data=True)).success
+    response = h.call(Trigger, 'refuel/reset', Trigger.Request())
+    assert response.success and response.message.endswith('still paused')
+    for _ in range(50):
+        h.node.spin_once(h.executor, max_wait=0.005)
+    assert h.node.paused and h.node.steps == 0 and h.node.sim.t == 0.0
+    assert h.call(Trigger, 'refuel/step', Trigger.Request()).success  # and steps as paused
+    assert h.node.steps == 1
+
+
 def test_parameter_overrides_from_cli_and_params_file(ros_context, tmp_path):
     params = tmp_path / 'params.yaml'
     params.write_text(yaml.safe_dump({'sim_node': {'ros__parameters': {

@@ -70,6 +70,9 @@ def test_duration_ends_the_run_with_status_0(ros_domain):
 @pytest.mark.parametrize('arg, text', [
     ('duration_s:=soon', 'parameter duration_s must be a number'),
     ('rate_hz:=-5.0', 'parameter rate_hz'),
+    # issue 22: 1e-9 was accepted and printed 549 status lines in 12 s
+    ('status_period_s:=0.000000001',
+     'parameter status_period_s must be 0 (none) or at least 0.1 s, got 1e-09'),
 ])
 def test_bad_parameter_exits_2_with_a_clear_line(ros_domain, arg, text):
     proc = _start(ros_domain, '-p', arg)

@@ -82,3 +82,15 @@ def _accept_integers(node):
         return [_as_double(p) if node.has_parameter(p.name)
                 and node.get_parameter(p.name).type_ in doubles else p for p in params]
     node.add_pre_set_parameters_callback(as_doubles)
+
+
+STATUS_PERIOD_MIN = 0.1  # s: a status line more often than this floods the log
+
+
+def check_period(name, value, low=STATUS_PERIOD_MIN):
+    """A period whose 0 means "none": 0 or at least low (1e-9 is accepted by the range and
+    would print thousands of lines a second)."""
+    if 0.0 < value < low:
+        raise RefuelError(f'parameter {name} must be 0 (none) or at least {low:g} s, '
+                          f'got {value:g}')
+    return value

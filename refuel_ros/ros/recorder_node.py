@@ -24,7 +24,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from ..errors import LogWriteError, RefuelError
 from ..log.bag import BagWriter
 from .lifetime import run_node, say, spin
-from .parameters import declare_all, describe
+from .parameters import check_period, declare_all, describe
 from .recording import offered_qos
 from .sequence import SequenceCheck
 from .types import RclpyTypes
@@ -82,7 +82,7 @@ class RecorderNode(Node):
         if self.get_parameter('flush_period_s').value > 0.0:
             self.create_timer(self.get_parameter('flush_period_s').value, self._flush,
                               clock=steady)
-        period = self.get_parameter('status_period_s').value
+        period = check_period('status_period_s', self.get_parameter('status_period_s').value)
         if period > 0.0:
             self.create_timer(period, self._log_status, clock=steady)
         self._discover()

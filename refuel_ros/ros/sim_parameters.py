@@ -6,7 +6,7 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 
 from ..errors import RefuelError
 from ..scenario import DEFAULT_SCENARIO
-from .parameters import declare, describe
+from .parameters import check_period, declare, describe
 
 
 def _float_range(low, high, description, read_only=False):
@@ -118,6 +118,7 @@ def declare_parameters(node):
         raise RefuelError('sim_node produces sim time; do not set use_sim_time on it')
     if p['state_reliability'] not in ('reliable', 'best_effort'):
         raise RefuelError('state_reliability must be reliable or best_effort')
+    check_period('status_period_s', p['status_period_s'])
     return p
 
 

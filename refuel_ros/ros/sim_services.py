@@ -32,16 +32,19 @@ def _holding(node, response):
 def on_reset(node, request, response):
     if _holding(node, response):
         return response
-    t_before = node.sim.t
+    t_before, paused = node.sim.t, node.paused
     node.recording.note_reset(stamp_ns(node.sim.t))  # resim must know the time base restarts
     node.sim.reset()
     node.sensors.reset()
     node.effort.reset()
     node.reset_run_state(keep_controller=True)
+    node.paused = paused  # a reset while paused stays paused (it resumed, unasked: issue 22)
     node.outputs.publish(node.sim.sample())
+    still = '; still paused' if paused else ''
     node.get_logger().info(f'reset at t = {t_before:.3f} s to the scenario\'s initial state '
-                           '(refuel/reset)')
-    response.success, response.message = True, 'reset to the scenario\'s initial state'
+                           f'(refuel/reset){still}')
+    response.success = True
+    response.message = f'reset to the scenario\'s initial state{still}'
     return response
 
 
