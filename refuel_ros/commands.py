@@ -38,6 +38,9 @@ JOINTS = {'wheel': ('wheels', 'reaction wheels (actuators.reaction_wheels)', 'ef
 REJECTIONS = ('wrong_frame', 'non_finite_torque', 'non_finite_flow', 'lockstep_stamp_mismatch',
               'no_wheels', 'unknown_wheel', 'wrong_size', 'non_finite_wheel_torque',
               'no_thrusters', 'unknown_thruster', 'non_finite_on_time', 'negative_on_time')
+# inputs taken but changed to fit a rule (counted in Commands.adjusted)
+ADJUSTMENTS = ('torque_saturated', 'flow_clamped', 'wheel_torque_saturated',
+               'thruster_on_time_clamped', 'thruster_below_min_on')
 
 
 def saturate(values, limit):
@@ -62,7 +65,7 @@ class Commands:
         self.control_timeout = control_timeout
         self.lockstep = lockstep
         self.rejected = Counter()  # reason -> count
-        self.adjusted = Counter()  # 'torque_saturated', 'flow_clamped' -> count
+        self.adjusted = Counter()  # one of ADJUSTMENTS -> count
         self.received = Counter()  # 'torque', 'flow' -> messages taken (any outcome)
         self.reset()
 

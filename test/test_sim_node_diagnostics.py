@@ -106,3 +106,19 @@ def test_diagnostics_report_control_effort_and_wheels(harness):
     assert float(values['effort_peak_wheel_momentum_nms']) >= 0.0
     assert float(values['effort_wheel_energy_j']) == 0.0
     assert 'wheel_rw1_speed_rad_s' in values and 'star_tracker_outages' in values
+
+
+def test_every_counter_is_on_the_first_report_at_zero(harness):
+    """Issue 22: torque_saturated, flow_clamped, wheel_torque_saturated and the thruster
+    counters appeared only once they moved, so a monitor could not tell 0 from missing."""
+    import re
+    from pathlib import Path
+    from refuel_ros import commands
+    source = Path(commands.__file__).read_text()
+    counted = set(re.findall(r"adjusted\['(\w+)'\] \+= 1", source))  # every counter written
+    assert {'torque_saturated', 'flow_clamped', 'wheel_torque_saturated',
+            'thruster_on_time_clamped', 'thruster_below_min_on'} <= counted
+    h = harness(real_time_factor=0.0, scenario='oe_astro_nextsat_gnc')
+    values = _report(h)[2]
+    assert {name: values.get(name) for name in counted} == {name: '0' for name in counted}
+    assert values['rejected_negative_on_time'] == '0'

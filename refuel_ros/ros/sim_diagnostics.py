@@ -6,7 +6,7 @@ import time
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-from ..commands import REJECTIONS
+from ..commands import ADJUSTMENTS, REJECTIONS
 from ..messages import stamp_ns
 from .warnings import Recent
 
@@ -107,7 +107,8 @@ class Diagnostics:
         values.update(self._momentum_values())
         for reason in REJECTIONS:
             values[f'rejected_{reason}'] = commands.rejected[reason]
-        values.update(commands.adjusted)
+        for adjustment in ADJUSTMENTS:  # each from the start: a monitor tells 0 from missing
+            values[adjustment] = commands.adjusted[adjustment]
         values.update({f'received_{k}': commands.received[k]
                        for k in ('torque', 'flow', 'wheels', 'thrusters')})
         values.update(node.inputs.events)
