@@ -136,6 +136,11 @@ def cmd_simulate(args):
                         step_problem(scenario.wheels, args.step)):
             if problem:
                 print(f'refuel: warning: {problem} (--step)', file=sys.stderr)
+    if args.controller and args.actuator == 'thrusters':
+        from .actuators.thrusters import step_problem
+        problem = step_problem(scenario.rcs, 1.0 / args.control_hz)
+        if problem:
+            print(f'refuel: warning: {problem} (lower --control-hz)', file=sys.stderr)
     sim = Simulator(scenario)
     loop = _loop(args)
     progress = Progress('simulating')

@@ -81,6 +81,15 @@ def test_bad_parameter_exits_2_with_a_clear_line(ros_domain, arg, text):
     assert text in out and 'Traceback' not in out
 
 
+def test_a_step_shorter_than_a_thruster_s_min_on_time_is_warned_at_start(ros_domain):
+    proc = _start(ros_domain, '-p', 'scenario:=oe_astro_nextsat_gnc', '-p', 'rate_hz:=200',
+                  '-p', 'real_time_factor:=0', '-p', 'duration_s:=0.1', '-p', 'name_check_s:=0')
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 0, out
+    warned = [line for line in out.splitlines() if 'can never fire' in line]
+    assert len(warned) == 1 and '[WARN]' in warned[0] and 'lower rate_hz' in warned[0], out
+
+
 def test_integers_work_for_double_parameters(ros_domain):
     """-p rate_hz:=100 as a user types it: every double parameter takes an integer."""
     proc = _start(ros_domain, '-p', 'real_time_factor:=0', '-p', 'duration_s:=2',

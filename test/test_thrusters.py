@@ -91,6 +91,25 @@ def test_propellant_used_is_the_impulse_over_isp_g0_with_pwm_rules():
     assert sim.firings == 5
 
 
+@pytest.mark.parametrize('name', ['oe_astro_nextsat_gnc'])
+def test_the_built_in_thrusters_fire_at_sim_node_s_default_step(name):
+    """Issue 22: at the node's default 100 Hz every on-time was cut to 0.01 s, shorter than
+    the scenario's 20 ms min_on_s, so no thruster could ever fire. A full-step request fires
+    every one; a step shorter than min_on_s is said at start (step_problem)."""
+    from refuel_ros.actuators.thrusters import step_problem
+    from refuel_ros.ros.sim_parameters import PARAMETERS
+    scenario = load_scenario(name)
+    step = 1.0 / PARAMETERS['rate_hz'][0]
+    assert step_problem(scenario.rcs, step) is None
+    sim = Simulator(scenario)
+    c = Commands(sim, 10.0, 0.0, lockstep=False, step_s=step)
+    names = [t.name for t in scenario.rcs]
+    c.thrusters(names, [1.0] * len(names), 0)  # each asks for more than the step
+    assert sim.firings == len(names) and c.adjusted['thruster_below_min_on'] == 0
+    problem = step_problem(scenario.rcs, step / 2)
+    assert problem.startswith('thrusters px1, px2') and 'can never fire' in problem
+
+
 def _hand_rate(sim, sample, firing):
     """R (Σ ρ×F − Σ ṁ ρ×(ω×ρ) − ċ × Σ ṁ ρ) from one sample and the scenario's geometry."""
     c = np.array(sample.com)

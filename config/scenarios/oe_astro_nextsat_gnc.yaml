@@ -24,20 +24,20 @@ actuators:
     - {name: rw2, axis: [1.0, -1.0,  1.0], inertia: 0.02, max_torque: 0.2, max_speed: 628.3, friction: {coulomb: 5.0e-4, viscous: 2.0e-6}}
     - {name: rw3, axis: [1.0, -1.0, -1.0], inertia: 0.02, max_torque: 0.2, max_speed: 628.3, friction: {coulomb: 5.0e-4, viscous: 2.0e-6}}
     - {name: rw4, axis: [1.0,  1.0, -1.0], inertia: 0.02, max_torque: 0.2, max_speed: 628.3, friction: {coulomb: 5.0e-4, viscous: 2.0e-6}}
-  # 1 N, Isp 220 s, 20 ms minimum on-time, in couples (no net force) about +-x, +-y, +-z [P]
+  # 1 N, Isp 220 s, 10 ms minimum on-time (one step of sim_node at its default 100 Hz), in couples (no net force) about +-x, +-y, +-z [P]
   thrusters:
-    - {name: px1, body: astro, position: [-0.9,  0.9,  0.0], direction: [0.0, 0.0, -1.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
-    - {name: px2, body: astro, position: [-0.9, -0.9,  0.0], direction: [0.0, 0.0,  1.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
-    - {name: mx1, body: astro, position: [-0.9,  0.9,  0.0], direction: [0.0, 0.0,  1.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
-    - {name: mx2, body: astro, position: [-0.9, -0.9,  0.0], direction: [0.0, 0.0, -1.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
-    - {name: py1, body: astro, position: [-0.9,  0.0,  0.9], direction: [-1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
-    - {name: py2, body: astro, position: [-0.9,  0.0, -0.9], direction: [ 1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
-    - {name: my1, body: astro, position: [-0.9,  0.0,  0.9], direction: [ 1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
-    - {name: my2, body: astro, position: [-0.9,  0.0, -0.9], direction: [-1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
-    - {name: pz1, body: astro, position: [-0.9,  0.9,  0.0], direction: [ 1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
-    - {name: pz2, body: astro, position: [-0.9, -0.9,  0.0], direction: [-1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
-    - {name: mz1, body: astro, position: [-0.9,  0.9,  0.0], direction: [-1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
-    - {name: mz2, body: astro, position: [-0.9, -0.9,  0.0], direction: [ 1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.02}
+    - {name: px1, body: astro, position: [-0.9,  0.9,  0.0], direction: [0.0, 0.0, -1.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.01}
+    - {name: px2, body: astro, position: [-0.9, -0.9,  0.0], direction: [0.0, 0.0,  1.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.01}
+    - {name: mx1, body: astro, position: [-0.9,  0.9,  0.0], direction: [0.0, 0.0,  1.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.01}
+    - {name: mx2, body: astro, position: [-0.9, -0.9,  0.0], direction: [0.0, 0.0, -1.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.01}
+    - {name: py1, body: astro, position: [-0.9,  0.0,  0.9], direction: [-1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.01}
+    - {name: py2, body: astro, position: [-0.9,  0.0, -0.9], direction: [ 1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.01}
+    - {name: my1, body: astro, position: [-0.9,  0.0,  0.9], direction: [ 1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.01}
+    - {name: my2, body: astro, position: [-0.9,  0.0, -0.9], direction: [-1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.01}
+    - {name: pz1, body: astro, position: [-0.9,  0.9,  0.0], direction: [ 1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.01}
+    - {name: pz2, body: astro, position: [-0.9, -0.9,  0.0], direction: [-1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.01}
+    - {name: mz1, body: astro, position: [-0.9,  0.9,  0.0], direction: [-1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.01}
+    - {name: mz2, body: astro, position: [-0.9, -0.9,  0.0], direction: [ 1.0, 0.0, 0.0], thrust: 1.0, isp: 220.0, tank: rcs, min_on_s: 0.01}
 sensors:
   seed: 7
   # navigation-grade gyro (0.005 deg/sqrt(h) ARW, 0.005 deg/h bias instability) at 100 Hz [P]

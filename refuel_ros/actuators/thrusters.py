@@ -30,6 +30,17 @@ def mass_flow(thrust, isp):
     return thrust / (isp * G0)
 
 
+def step_problem(thrusters, step_s):
+    """A warning when a thruster can never fire at a command step of step_s (s): an on-time
+    is cut to the step, and one shorter than min_on_s is not fired (commands.py); or None."""
+    short = [t.name for t in thrusters if step_s < t.min_on_s]
+    if not short:
+        return None
+    longest = max(t.min_on_s for t in thrusters)
+    return (f'thrusters {", ".join(short)} can never fire: their min_on_s (up to {longest:g} s) '
+            f'is longer than the step of {step_s:g} s that cuts every on-time')
+
+
 def point_inertia(r):
     """S(r) = |r|² I − r rᵀ as a 6-tuple (xx, yy, zz, xy, xz, yz)."""
     x, y, z = r

@@ -17,6 +17,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
+from ..actuators.thrusters import step_problem as thruster_step_problem
 from ..actuators.wheels import step_problem as wheel_step_problem
 from ..commands import Commands
 from ..control.effort import Effort
@@ -107,6 +108,9 @@ class SimNode(Node):
                         wheel_step_problem(self.scenario.wheels, self.dt)):
             if problem:
                 self.get_logger().warning(f'{problem} (raise rate_hz)')
+        problem = thruster_step_problem(self.scenario.rcs, self.dt)
+        if problem:
+            self.get_logger().warning(f'{problem} (lower rate_hz)')
         for name, spec in (('imu', self.scenario.sensors.imu),
                            ('star_tracker', self.scenario.sensors.star_tracker)):
             if spec is not None and spec.rate_hz > rate_hz * (1.0 + 1e-9):
