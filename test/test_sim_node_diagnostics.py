@@ -79,6 +79,20 @@ def test_each_warning_kind_has_its_own_throttle():
     assert lines.lines[-1] == 'saturated (99 more like it since the last line)'
 
 
+def test_a_megabyte_frame_id_is_warned_on_one_short_line(harness):
+    """Issue 22: a 1 MB frame_id on refuel/control_torque was warned as a line of 1 000 133
+    characters. The rejection is counted, the line names the start of what was sent."""
+    from refuel_ros.ros.warnings import NOTE_CHARS
+    h = harness(real_time_factor=0.0)
+    lines = _Lines()
+    h.node.warn.logger = lines
+    pub = h.publisher(Vector3Stamped, 'refuel/control_torque')
+    pub.publish(torque_msg('x\n' * 500_000, 1.0, 0.0, 0.0))
+    h.spin_until(lambda: h.node.commands.rejected['wrong_frame'] == 1)
+    assert len(lines.lines) == 1 and len(lines.lines[0]) <= NOTE_CHARS
+    assert "got 'x\\nx\\n" in lines.lines[0] and lines.lines[0].endswith('…')
+
+
 def test_saturation_is_logged_and_counted(harness):
     h = harness(real_time_factor=0.0, max_control_torque=1.0)
     pub = h.publisher(Vector3Stamped, 'refuel/control_torque')

@@ -2,6 +2,9 @@
 warnings that clear once their cause has stopped."""
 import time
 
+from ..errors import fold
+
+NOTE_CHARS = 300  # a note names what a user sent: a 1 MB frame_id is cut to this
 THROTTLE_S = 2.0  # wall seconds between two log lines of one kind
 HOLD_REPORTS = 3  # /diagnostics reports (1 Hz) a counted event keeps its WARN after the last
 
@@ -28,8 +31,9 @@ class Throttle:
             return
         skipped = self.suppressed.pop(kind, 0)
         self.last[kind] = now
-        self.logger.warning(text + (f' ({skipped} more like it since the last line)'
-                                    if skipped else ''))
+        self.logger.warning(fold(text, NOTE_CHARS)
+                            + (f' ({skipped} more like it since the last line)'
+                               if skipped else ''))
 
 
 class Recent:
