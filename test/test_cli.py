@@ -66,6 +66,19 @@ def test_sweep_rejects_unknown_keys(tmp_path, capsys):
     assert 'transfer.speed' in capsys.readouterr().err
 
 
+@pytest.mark.parametrize('value, said', [
+    ('0x' + 'f' * 4000, 'is too large for a number'),  # str() of it raised (4 300 digits)
+    ('0b' + '1' * 20000, 'is too large for a number'),
+    ('!!set [1]', 'is not a comma-separated list of YAML scalars')])
+def test_sweep_set_refuses_a_value_no_scenario_can_hold_in_one_line(value, said, tmp_path,
+                                                                    capsys):
+    """Issue 22: `--set some.mass=0x` and 4 000 f's was a ValueError traceback."""
+    assert main(['sweep', 'centaur_10', '--set', f'transfer.rate={value}',
+                 '--out', str(tmp_path / 'x')]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and said in err[0] and len(err[0]) < 300, err
+
+
 @pytest.mark.parametrize('duration, rate', [(2.5, 1.0), (0.5, 1.0), (10.0, 3.0)])
 def test_simulate_ends_at_the_duration_asked_for(duration, rate, tmp_path):
     out = tmp_path / 'x'

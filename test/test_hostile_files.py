@@ -49,6 +49,11 @@ TEXT_CASES = {
     'deep_block': ''.join(' ' * i + f'k{i}:\n' for i in range(1500)),
     'int_400_digits': _edited(_body('mass', int('9' * 400))),
     'int_5000_digits': 'version: ' + '9' * 5000 + '\n',
+    # issue 22: hex, octal and binary integers have no 4 300-digit cap in int(), but str()
+    # of them has: each was a ValueError traceback
+    'hex_4000_f': _edited(_body('mass', 0)).replace('mass: 0', 'mass: 0x' + 'f' * 4000, 1),
+    'binary_version': 'version: 0b' + '1' * 20000 + '\n',
+    'set_tag_on_a_sequence': 'version: 1\nname: !!set [a, b]\n',
     'mass_1e308': _edited(_body('mass', 1e308)),
     'mass_tiny': _edited(_body('mass', 5e-324)),
     'fuel_1e308': _edited(_tank('fuel', 1e308)),
@@ -161,6 +166,9 @@ def test_sim_node_refuses_each_hostile_file_in_one_line(corpus, ros_domain, monk
     ('duplicate_key', ":3:1: not valid YAML: duplicate key 'name'"),
     ('deep_flow', 'nested too deeply'),
     ('int_400_digits', 'bodies[0].mass: is too large for a number (400 digits)'),
+    ('hex_4000_f', 'bodies[0].mass: is too large for a number (more than 4 000 digits)'),
+    ('binary_version', 'unsupported version <int of 20000 bits, too long to show>'),
+    ('set_tag_on_a_sequence', 'not valid YAML: a tag on a node it does not fit'),
     ('mass_1e308', 'bodies[0].mass: must be in [0.001, 1e+07] kg, got 1e+308'),
     ('mass_tiny', 'bodies[0].mass: must be in [0.001, 1e+07] kg'),
     ('fuel_1e308', 'tanks[0].fuel: must be in [0, 1e+07] kg'),

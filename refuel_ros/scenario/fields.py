@@ -86,7 +86,9 @@ class Section:
         try:
             value = float(value)
         except OverflowError:
-            self.fail(f'is too large for a number ({len(str(abs(value)))} digits)', key)
+            digits = len(str(abs(value))) if abs(value).bit_length() < 14000 \
+                else 'more than 4 000'  # str() of an int of over 4 300 digits raises
+            self.fail(f'is too large for a number ({digits} digits)', key)
         if not math.isfinite(value):
             self.fail(f'must be finite, got {value}', key)
         if value < low or (low_open and value <= low) or value > high:
@@ -165,4 +167,8 @@ class Section:
 
 def show(value):
     """repr of a bad value for an error message, cut short (it may be anything)."""
-    return clip(repr(value), SHOW_CHARS)
+    try:
+        return clip(repr(value), SHOW_CHARS)
+    except ValueError:  # an integer of more than 4300 digits (0x and 4000 f's) has no repr
+        size = f' of {value.bit_length()} bits' if isinstance(value, int) else ''
+        return f'<{type(value).__name__}{size}, too long to show>'

@@ -134,6 +134,9 @@ def parse_scenario(text, source='<scenario>'):
         raise ScenarioError(f'{source}: not valid YAML: nested too deeply') from None
     except (ValueError, OverflowError) as exc:  # e.g. an integer of more than 4300 digits
         raise ScenarioError(f'{source}: not valid YAML: {str(exc)[:SHOW_CHARS]}') from None
+    except (TypeError, AttributeError):  # PyYAML's constructors on a node of the wrong kind
+        raise ScenarioError(f'{source}: not valid YAML: a tag on a node it does not fit '
+                            '(such as !!set on a sequence)') from None
     return scenario_from_dict(data, source, text)
 
 
