@@ -12,7 +12,7 @@ from .errors import RefuelError, fold
 from .dependencies import missing
 from .control.gnc import ACTUATORS, FEEDBACKS, PD_DEFAULTS
 from .progress import Progress
-from .runs import check_run, default_duration, simulate
+from .runs import check_run, duration_for, simulate
 from .study.sweep import BATCH_RUNS
 
 DEFAULT_RATE_HZ = 1.0
@@ -127,7 +127,7 @@ def cmd_simulate(args):
     scenario = load_scenario(args.scenario)
     if args.out and os.path.lexists(args.out):  # before the run, not after it
         raise RefuelError(f'{args.out}: already exists; choose a new log directory')
-    duration = args.duration if args.duration is not None else default_duration(scenario)
+    duration = duration_for(scenario, args.duration)
     check_run(duration, args.rate, args.step, args.rtol)
     if args.step:
         from .actuators.wheels import step_problem

@@ -17,6 +17,19 @@ def default_duration(scenario):
     return 1.1 * transfer_bounds(scenario)[1] / tr.rate
 
 
+def duration_for(scenario, asked):
+    """The run's duration: asked (--duration), or the default, checked here so that a
+    refusal names what the user wrote (transfer.rate), not a --duration nobody gave."""
+    if asked is not None:
+        return asked
+    duration = default_duration(scenario)
+    if not duration <= DURATION_MAX:
+        raise RefuelError(f'transfer.rate {scenario.transfer.rate:g} kg/s: the default '
+                          f'duration (the transfer plus 10 %) would be {duration:.3g} s, more '
+                          f'than {DURATION_MAX:g} s; give --duration')
+    return duration
+
+
 DURATION_MAX = 1e9  # s
 SAMPLES_MAX = 1_000_000  # output samples of one run (each is a dozen messages in a log)
 STEPS_MAX = 100_000_000  # fixed steps of one run (about 40 min here)

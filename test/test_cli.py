@@ -79,6 +79,22 @@ def test_sweep_set_refuses_a_value_no_scenario_can_hold_in_one_line(value, said,
     assert len(err) == 1 and said in err[0] and len(err[0]) < 300, err
 
 
+def test_a_tiny_transfer_rate_is_named_not_a_duration_nobody_gave(tmp_path, capsys):
+    """Issue 22: rate 1e-300 said `--duration must be in (0, 1e+09] s, got 9.79e+302`."""
+    import yaml
+    from refuel_ros.scenario import load_scenario
+    data = yaml.safe_load(open(load_scenario('centaur_10').source))
+    data['transfer']['rate'] = 1e-300
+    path = tmp_path / 'slow.yaml'
+    path.write_text(yaml.safe_dump(data))
+    for argv in (['simulate', str(path)], ['sweep', str(path), '--out', str(tmp_path / 's')]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert 'transfer.rate 1e-300 kg/s' in err and 'give --duration' in err, err
+        assert '--duration must be' not in err
+    assert main(['simulate', str(path), '--duration', '1', '--out', str(tmp_path / 'o')]) == 0
+
+
 @pytest.mark.parametrize('duration, rate', [(2.5, 1.0), (0.5, 1.0), (10.0, 3.0)])
 def test_simulate_ends_at_the_duration_asked_for(duration, rate, tmp_path):
     out = tmp_path / 'x'

@@ -8,7 +8,7 @@ from pathlib import Path
 from ..simulation import Simulator
 from ..errors import RefuelError, fold
 from ..progress import Progress
-from ..runs import check_run, default_duration
+from ..runs import check_run, duration_for
 from . import batch, sweep, table
 from .execute import Settings
 from .spec import plan as make_plan
@@ -25,8 +25,7 @@ def sweep_command(scenario, out, sets=(), varies=(), samples=0, seed=0, settings
     settings = settings or Settings()
     plan = make_plan(scenario, sets, varies, samples, seed)
     nominal = plan.nominal()  # the --set values of run 0, no draw: always a valid scenario
-    duration = settings.duration if settings.duration is not None \
-        else default_duration(nominal)
+    duration = duration_for(nominal, settings.duration)
     check_run(duration, settings.rate_hz, settings.step, settings.rtol)
     reason = batch.unbatchable(Simulator(nominal), settings.loop, settings.step)
     if reason:

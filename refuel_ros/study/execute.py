@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..simulation import Simulator
 from ..errors import RefuelError, fold
-from ..runs import check_run, default_duration, simulate
+from ..runs import check_run, duration_for, simulate
 from . import batch, metrics
 from .spec import build
 
@@ -69,7 +69,7 @@ def run_unit(unit):
             scenario = build(unit.base, assignments, label=f'run {index}')
             pair = [scenario, build(unit.base, assignments, True, f'run {index}')] \
                 if s.baseline else [scenario]
-            duration = s.duration if s.duration is not None else default_duration(scenario)
+            duration = duration_for(scenario, s.duration)
             check_run(duration, s.rate_hz, s.step, s.rtol)  # each run its own size
             cases.append((index, pair, duration))
         except RefuelError as exc:
