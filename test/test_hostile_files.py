@@ -73,6 +73,10 @@ TEXT_CASES = {
         'name': 't', 'body': d['bodies'][0]['name'], 'position': [0, 0, 0],
         'direction': [1, 0, 0], 'thrust': 1.0, 'schedule': [[0, float('inf')]]}])),
     'too_big': '# ' + 'x' * (300 << 10) + '\n',
+    'windows_10000': _edited(lambda d: d.update(thrusters=[{  # 230 KB: ran for hours
+        'name': 't', 'body': d['bodies'][0]['name'], 'position': [0, 0, 0],
+        'direction': [1, 0, 0], 'thrust': 1.0,
+        'schedule': [[i, i + 0.5] for i in range(10000)]}])),
 }
 BYTE_CASES = {
     'latin1': f'version: 1\nname: caf\xe9 {SECRET}\n'.encode('latin-1'),
@@ -183,6 +187,7 @@ def test_sim_node_refuses_each_hostile_file_in_one_line(corpus, ros_domain, monk
     ('latin1', 'not UTF-8 text (byte 0xe9 at offset 20)'),
     ('too_big', 'a scenario is at most 262144 bytes'),
     ('schedule_inf', 'firing windows with 0 <= start < end <= 1e+09 s'),
+    ('windows_10000', 'thrusters[0].schedule: 10000 firing windows; at most 1000'),
 ])
 def test_each_refusal_says_what_is_wrong(corpus, case, expected):
     from refuel_ros.errors import ScenarioError

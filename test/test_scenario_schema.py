@@ -83,10 +83,20 @@ def _corpus():
     for case, text in test_hostile_files.TEXT_CASES.items():
         try:
             data = scenario_data(text)
-        except (yaml.YAMLError, RecursionError, ValueError):
+        except (yaml.YAMLError, RecursionError, ValueError, TypeError):
             continue  # refused before there is a document to check
-        if isinstance(data, dict):
+        if isinstance(data, dict) and not _unprintable(data):
             yield case, data
+
+
+def _unprintable(data):
+    """An integer of over 4 300 digits somewhere: jsonschema's error message repr()s it and
+    raises ValueError (the loader refuses it in one line: test_hostile_files)."""
+    if isinstance(data, dict):
+        return any(_unprintable(v) for v in data.values())
+    if isinstance(data, list):
+        return any(_unprintable(v) for v in data)
+    return isinstance(data, int) and data.bit_length() > 14000
 
 
 def test_the_schema_refuses_what_the_loader_refuses_on_the_hostile_corpus():

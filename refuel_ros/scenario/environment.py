@@ -20,6 +20,7 @@ ENVIRONMENT = spec.Block({
                            optional=True),
     'plume': spec.flag(doc='thruster plumes impinging on the stack'),
 }, optional=True, doc='torque sources in orbit (each needs the orbit block)')
+WINDOWS_MAX = 1000  # per thruster: each window restarts the integrator twice (~50 ms here)
 WINDOW = {'type': 'array', 'minItems': 2, 'maxItems': 2,
           'items': spec.number_schema(0.0, TIME_MAX)}
 THRUSTER = spec.Block({
@@ -31,7 +32,7 @@ THRUSTER = spec.Block({
     'thrust': spec.number(low=0.0, low_open=True, high=THRUST_MAX, unit='N'),
     'exponent': spec.number(5.0, low=0.0, high=50.0, doc='plume cosine exponent'),
     'specular': spec.number(0.0, low=0.0, high=1.0),
-    'schedule': spec.raw({'type': 'array', 'items': WINDOW},
+    'schedule': spec.raw({'type': 'array', 'items': WINDOW, 'maxItems': WINDOWS_MAX},
                          doc='[start_s, end_s] firing windows, start < end'),
 })
 
@@ -90,6 +91,9 @@ def read_thrusters(top, bodies, environment):
         if length < 1e-9:
             sec.fail('must not be zero', 'direction')
         schedule = sec.get('schedule')
+        if isinstance(schedule, list) and len(schedule) > WINDOWS_MAX:  # 10 000 took hours
+            sec.fail(f'{len(schedule)} firing windows; at most {WINDOWS_MAX} (each one '
+                     'restarts the integrator)', 'schedule')
         if not isinstance(schedule, list) or not all(read_window(w) for w in schedule):
             sec.fail(f'must be a list of [start_s, end_s] firing windows with 0 <= start < end '
                      f'<= {TIME_MAX:g} s', 'schedule')
