@@ -215,8 +215,14 @@ def cmd_resim(args):
 def cmd_plot(args):
     from .analysis.arrays import load_log
     from .analysis.plots import render, run_figures
+    import numpy as np
     out = args.out or str(_log_dir(args.log) / 'plots')
-    for path in render(run_figures(load_log(args.log)), out):
+    with np.errstate(all='ignore'):  # a log's inf and 1e308 are drawn as gaps (plots.tidy)
+        figures = run_figures(load_log(args.log))
+    if not figures:
+        raise RefuelError(f'{args.log}: no topic this command draws (attitude, rates, mass '
+                          'properties, transfer, torques); nothing written')
+    for path in render(figures, out):
         print(path)
     return 0
 
@@ -236,11 +242,14 @@ def cmd_compare(args):
           f'cover (A: {ta[0]:g} to {ta[-1]:g} s, B: {tb[0]:g} to {tb[-1]:g} s); B − A on A\'s '
           'samples, B interpolated')
     print(f'{"topic":28s} {"samples":>8s} {"largest |B − A|":>16s} {"unit":6s} axis   at t (s)')
-    for d in differences(a, b):
-        axis, value, t = d.largest()
-        print(f'{d.topic:28s} {len(d.ta):8d} {value:16.3e} {d.unit:6s} {axis:6s} {t:g}')
+    import numpy as np
+    with np.errstate(all='ignore'):  # inf − inf, 1e308²: a NaN or inf, said as such
+        for d in differences(a, b):
+            axis, value, t = d.largest()
+            print(f'{d.topic:28s} {len(d.ta):8d} {value:16.3e} {d.unit:6s} {axis:6s} {t:g}')
+        figures = compare_figures(a, b, _log_dir(args.log_a).name,
+                                  _log_dir(args.log_b).name) if args.out else []
     if args.out:
-        figures = compare_figures(a, b, _log_dir(args.log_a).name, _log_dir(args.log_b).name)
         for path in render(figures, args.out):
             print(path)
     return 0
@@ -249,8 +258,12 @@ def cmd_compare(args):
 def cmd_export(args):
     from .analysis.arrays import load_log
     from .analysis.export import export_csv
+    arrays = load_log(args.log)
+    if not arrays:  # before the directory is made
+        raise RefuelError(f'{args.log}: no topic of a type this command exports; nothing '
+                          'written')
     try:
-        paths = export_csv(load_log(args.log), args.csv)
+        paths = export_csv(arrays, args.csv)
     except OSError as exc:
         raise RefuelError(f'{args.csv}: cannot write CSV files there: '
                           f'{exc.strerror or exc}') from None

@@ -24,6 +24,38 @@ from .sensors.suite import SensorSuite
 
 
 INPUTS = (CONTROL_TORQUE, FLOW_RATE_CMD, WHEEL_CMD, THRUSTER_CMD)
+# the refuel_ros record's numbers: key -> (low, high), low excluded where > 0 is needed
+RANGES = {'rate_hz': (0.0, 1e4), 'rate': (0.0, 1e6), 'duration': (0.0, 1e9),
+          'rtol': (0.0, 1.0), 'step': (0.0, 1e9), 'max_control_torque': (-1.0, 1e300),
+          'control_timeout_s': (-1.0, 1e300), 'kp': (-1.0, 1e300), 'kd': (-1.0, 1e300),
+          'k_null': (-1.0, 1e300), 'control_hz': (0.0, 1e6)}
+
+
+class _Record:
+    """The log's refuel_ros record: strings a writer put there, read as numbers with a line
+    naming the key when one is missing or not a number in range (a hostile or foreign log)."""
+
+    def __init__(self, path, meta):
+        self.path, self.meta = path, meta
+
+    def get(self, key, default=None):
+        return self.meta.get(key, default)
+
+    def __getitem__(self, key):
+        return self.meta[key]
+
+    def number(self, key, default=None):
+        text = self.meta.get(key, default)
+        low, high = RANGES[key]
+        try:
+            value = float(text)
+        except (TypeError, ValueError):
+            value = None
+        if value is None or not low < value <= high:
+            shown = 'missing' if text is None else repr(str(text)[:40])
+            raise RefuelError(f'{self.path}: the refuel_ros record\'s {key} is {shown}, not '
+                              f'a number in ({low:g}, {high:g}]; this log cannot be re-run')
+        return value
 
 
 @dataclass
@@ -67,6 +99,7 @@ def resimulate(path):
         raise RefuelError(f'{path}: no refuel_ros scenario record in this log; only logs '
                           'written by refuel simulate or by sim_node with record:=DIR can be '
                           'resimulated')
+    meta = _Record(path, meta)
     resets = sorted(k for k in bag.metadata if k.startswith(RESET_RECORD))
     if resets:
         first = int(bag.metadata[resets[0]].get('before_t_ns', 0)) / 1e9
@@ -84,20 +117,24 @@ def resimulate(path):
     inputs = []
     suffixes = list(output_topics(sources, bool(sim.slosh_labels), bool(sim.wheel_names)))
     suffixes += list(sensor_topics(scenario.sensors)) + list(INPUTS)
-    for topic, t_ns, message in bag.messages():
-        name = _relative(topic, suffixes)
+    for topic, t_ns, data in bag.raw_messages():
+        name = _relative(topic, suffixes)  # decoded only where resim uses it
         if name in INPUTS:
-            inputs.append((t_ns, name, message))
+            inputs.append((t_ns, name, bag.decode(topic, data, t_ns)))
         elif name is not None:
-            recorded.setdefault(name, {}).setdefault(t_ns, []).append(message)
+            recorded.setdefault(name, {}).setdefault(t_ns, []).append(
+                bag.decode(topic, data, t_ns))
     if meta.get('generator') == 'sim_node':
         rebuilt = _rerun_node(sim, builder, meta, inputs, recorded)
         what = f'sim_node run, {len(inputs)} recorded inputs re-applied'
     else:
         rebuilt = _rerun_offline(sim, builder, meta)
         what = f'refuel simulate run ({meta.get("integrator", "?")})'
-    return [_compare(name, recorded[name], rebuilt.get(name, {})) for name in sorted(recorded)], \
-        what
+    deviations = [_compare(name, recorded[name], rebuilt.get(name, {}))
+                  for name in sorted(recorded)]
+    if not any(d.compared for d in deviations):  # 0 over 0 messages is no check at all
+        raise RefuelError(f'{path}: no recorded output to compare with the re-run ({what})')
+    return deviations, what
 
 
 def _collect(builder, sample, rebuilt, sensors=None, sim=None):
@@ -121,9 +158,11 @@ def _collect_messages(pairs, ns, rebuilt):
 
 def _rerun_node(sim, builder, meta, inputs, recorded):
     lockstep = meta.get('lockstep') == 'True'
-    dt = 1.0 / float(meta['rate_hz'])
-    commands = Commands(sim, float(meta.get('max_control_torque', 'inf')),
-                        float(meta.get('control_timeout_s', '0')), lockstep, step_s=dt)
+    dt = 1.0 / meta.number('rate_hz')
+    commands = Commands(sim, meta.number('max_control_torque', 'inf'),
+                        meta.number('control_timeout_s', '0'), lockstep, step_s=dt)
+    if not recorded:
+        raise RefuelError(f'{meta.path}: no recorded output to compare with the re-run')
     last = max(max(by_time) for by_time in recorded.values())
     rebuilt = {}
     pending = sorted(inputs, key=lambda item: item[0])  # stable: file order within a step
@@ -163,15 +202,14 @@ def _apply(commands, topic, message):
 
 def _rerun_offline(sim, builder, meta):
     from .runs import simulate
-    step = float(meta['step']) if meta.get('step') not in (None, 'None') else None
+    step = meta.number('step') if meta.get('step') not in (None, 'None') else None
     loop = {}
     if meta.get('controller') not in (None, 'None'):
-        loop = {'controller': meta['controller'], 'actuator': meta['actuator'],
-                'feedback': meta['feedback']}
+        loop = {k: str(meta.get(k)) for k in ('controller', 'actuator', 'feedback')}
         gains = ('kp', 'kd', 'k_null', 'control_hz', 'max_control_torque')
-        loop.update({k: float(meta[k]) for k in gains})
-    run = simulate(sim, float(meta['duration']), float(meta['rate']), step,
-                   float(meta['rtol']), lambda done, total: None, loop)
+        loop.update({k: meta.number(k) for k in gains})
+    run = simulate(sim, meta.number('duration'), meta.number('rate'), step,
+                   meta.number('rtol'), lambda done, total: None, loop)
     rebuilt = {}
     tr = run.trajectory
     for i in range(len(tr)):
@@ -194,6 +232,19 @@ def _compare(topic, recorded, rebuilt):
             if got.shape != expected.shape:
                 unmatched += 1
                 continue
-            worst = max(worst, float(np.max(np.abs(got - expected))) if got.size else 0.0)
+            worst = max(worst, _largest_difference(got, expected))
             compared += 1
     return TopicDeviation(topic, compared, worst, unmatched)
+
+
+def _largest_difference(got, expected):
+    """max |got − expected|, where NaN against a number is an infinite difference (NaN
+    compared false in max(), so a log of NaNs passed with 0) and NaN against NaN none."""
+    if not got.size:
+        return 0.0
+    with np.errstate(invalid='ignore', over='ignore'):
+        difference = np.abs(got - expected)
+    same = (got == expected) | (np.isnan(got) & np.isnan(expected))
+    difference[np.isnan(difference)] = np.inf  # one NaN, or inf − inf of opposite signs
+    difference[same] = 0.0
+    return float(np.max(difference))

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..log import BagReader, types
+from ..log import BagReader
 
 
 @dataclass
@@ -71,12 +71,13 @@ _EXTRACT = {
 def load_log(path, topics=None):
     """{topic: TopicArrays} for every topic of a supported type in the log at path."""
     bag = BagReader(path)
-    wanted = [t for t, ty in bag.topics.items() if ty in _EXTRACT and (not topics or t in topics)]
+    wanted = [t for t, ty in bag.topics.items() if ty in _EXTRACT and t not in bag.foreign
+              and (not topics or t in topics)]
     rows = {t: ([], [], []) for t in wanted}  # stamps, values, publish times
     labels, frames = {}, {}
     stamped_pub, stamped_sim = [], []  # publish time and stamp of every stamped message, s
     for topic, t_ns, pub_ns, data in bag.records(wanted):
-        msg = types.deserialize(data, bag.topics[topic])
+        msg = bag.decode(topic, data, t_ns)
         header = getattr(msg, 'header', None)
         stamp = None
         if header is not None:

@@ -225,22 +225,42 @@ def _within(t, y, window):
     return t[keep], y[keep]
 
 
+DRAW_MAX = 1e150  # |y| beyond this is not drawn: an axis of ±1.7e308 overflows matplotlib
+
+
 def tidy(figure):
-    """Merge equal curves and mark round-off and constant panels (see the module doc)."""
+    """Leave out what cannot be drawn, merge equal curves and mark round-off and constant
+    panels (see the module doc)."""
+    hidden = [_mask(panel) for panel in figure.panels]
     peaks = [_peak(panel) for panel in figure.panels]
     reference = figure.scale or max(peaks, default=0.0)
-    for panel, peak in zip(figure.panels, peaks):
+    for panel, peak, left_out in zip(figure.panels, peaks, hidden):
         panel.series = _merge_equal(panel.series)
-        if reference == 0.0 or peak <= ROUNDOFF * reference:
+        values = np.concatenate([s.y for s in panel.series])
+        values = values[np.isfinite(values)]
+        if reference == 0.0 or peak <= ROUNDOFF * reference or not values.size:
             panel.note = 'round-off only' if peak else 'zero'
             panel.ylim = (-max(reference, 1e-300), max(reference, 1e-300))
-            continue
-        values = np.concatenate([s.y for s in panel.series])
-        mid = 0.5 * (values.max() + values.min())
-        if values.max() - values.min() <= ROUNDOFF * abs(mid):
-            panel.note = f'constant {mid:.9g} (to round-off)'
-            panel.ylim = (mid - 1e-3 * abs(mid), mid + 1e-3 * abs(mid))
+        else:
+            mid = 0.5 * (values.max() + values.min())
+            if values.max() - values.min() <= ROUNDOFF * abs(mid):
+                panel.note = f'constant {mid:.9g} (to round-off)'
+                panel.ylim = (mid - 1e-3 * abs(mid), mid + 1e-3 * abs(mid))
+        if left_out:
+            panel.note = (f'{left_out} values non-finite or beyond ±{DRAW_MAX:g}, not drawn'
+                          + (f'; {panel.note}' if panel.note else ''))
     return figure
+
+
+def _mask(panel):
+    """Replace non-finite and off-scale values by NaN (a gap in the curve); their count."""
+    hidden = 0
+    for s in panel.series:
+        bad = ~(np.abs(s.y) <= DRAW_MAX)  # NaN compares false: bad too
+        if bad.any():
+            hidden += int(bad.sum())
+            s.y = np.where(bad, np.nan, s.y)
+    return hidden
 
 
 def _peak(panel):

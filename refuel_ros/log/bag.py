@@ -42,6 +42,35 @@ def qos_profile(reliable=True, transient_local=False, depth=10):
     }
 
 
+CHUNK_MAX = 256 << 20  # bytes a chunk may declare uncompressed (ours are 1 MiB)
+DECODE_MAX = 1 << 20  # bytes of one message decoded (ours are < 64 KiB: the markers)
+
+
+def _foreign(channel, schema):
+    """Why a channel's messages cannot be decoded here, or '' when they can."""
+    if channel.message_encoding != 'cdr':
+        return f'message encoding {channel.message_encoding[:40]!r}, not cdr'
+    if schema is None:
+        return 'no schema'
+    if schema.encoding != 'ros2msg':
+        return f'schema encoding {schema.encoding[:40]!r}, not ros2msg'
+    if not types.known(schema.name):
+        return f'type {schema.name[:80]!r} is not one this package reads'
+    return ''
+
+
+def _span(summary):
+    """(first, last) log time in ns: the statistics record's, else the chunk indexes'."""
+    stats = summary.statistics
+    if stats is not None and stats.message_count:
+        return stats.message_start_time, stats.message_end_time
+    indexes = summary.chunk_indexes
+    if not indexes:
+        return 0, 0
+    return (min(i.message_start_time for i in indexes),
+            max(i.message_end_time for i in indexes))
+
+
 _QOS_YAML = {}  # JSON of a profile list -> its YAML
 QOS_YAML_MAX = 64 << 10  # characters of offered_qos_profiles read (a real one is < 2 KiB)
 
@@ -334,12 +363,65 @@ class BagReader:
                                   'stopped before it finished (refuel log repair)?') from None
         if summary is None:
             raise RefuelError(f'{self.mcap_path}: MCAP file has no summary section')
-        self.topics = {c.topic: summary.schemas[c.schema_id].name
-                       for c in summary.channels.values()}
+        self._check_chunks(summary)
+        self.topics, self.foreign = {}, {}  # topic -> type; topic -> why it is not decoded
+        for c in summary.channels.values():
+            schema = summary.schemas.get(c.schema_id)  # id 0: none (MCAP spec)
+            self.topics[c.topic] = schema.name if schema else '(no schema)'
+            why = _foreign(c, schema)
+            if why:
+                self.foreign[c.topic] = why
         self.offered_qos = {c.topic: parse_qos(c.metadata.get('offered_qos_profiles', ''))
                             or [] for c in summary.channels.values()}
-        per_channel = summary.statistics.channel_message_counts
-        self.counts = {c.topic: per_channel.get(cid, 0) for cid, c in summary.channels.items()}
+        self.counts = self._counts(summary)
+        self.span_ns = _span(summary)
+
+    def _check_chunks(self, summary):
+        """Refuse, before inflating anything, a chunk that declares more than a log holds:
+        mcap's reader allocates what a chunk declares (a 104 KB file asked for 3 GiB)."""
+        big = max((i.uncompressed_size for i in summary.chunk_indexes), default=0)
+        if big > CHUNK_MAX:
+            raise RefuelError(f'{self.mcap_path}: a chunk declares {big} bytes uncompressed, '
+                              f'more than the {CHUNK_MAX >> 20} MiB this reader inflates; '
+                              'not read')
+
+    def _counts(self, summary):
+        """Messages per topic: the statistics record, or (a writer without one) the chunk
+        indexes' message indexes, counted without inflating a chunk."""
+        if summary.statistics is not None:
+            per_channel = summary.statistics.channel_message_counts
+        else:
+            per_channel = {}
+            for index in summary.chunk_indexes:
+                for cid in index.message_index_offsets:
+                    per_channel[cid] = per_channel.get(cid, 0) + self._indexed(index, cid)
+        counts = {}
+        for cid, c in summary.channels.items():
+            counts[c.topic] = counts.get(c.topic, 0) + per_channel.get(cid, 0)
+        return counts
+
+    def _indexed(self, index, channel_id):
+        """Entries of one channel's message index after a chunk (16 bytes each)."""
+        with self._open() as f:
+            f.seek(index.message_index_offsets[channel_id] + 1 + 8 + 2)
+            length = int.from_bytes(f.read(4), 'little')
+            return length // 16
+
+    def decode(self, topic, data, t_ns):
+        """The message of one record, or a RefuelError naming the topic and time: a foreign
+        encoding, a type this package does not know, bytes that are not that type, or more
+        bytes than any message of this package (a 148 KB log of 8 MiB arrays took 1.7 GB)."""
+        where = f'{self.mcap_path}: {topic} at log time {t_ns} ns'
+        if topic in self.foreign:
+            raise RefuelError(f'{where}: not decoded ({self.foreign[topic]})')
+        if len(data) > DECODE_MAX:
+            raise RefuelError(f'{where}: a message of {len(data)} bytes, more than any this '
+                              f'package writes ({DECODE_MAX >> 10} KiB); not decoded')
+        try:
+            return types.deserialize(data, self.topics[topic])
+        except Exception as exc:  # noqa: BLE001 - rosbags raises several types for bad bytes
+            raise RefuelError(f'{where}: not a valid {self.topics[topic]} '
+                              f'({type(exc).__name__}: {str(exc)[:80]})') from None
 
     @property
     def scenario_text(self):
@@ -372,6 +454,6 @@ class BagReader:
                 yield channel.topic, message.log_time, message.publish_time, message.data
 
     def messages(self, topics=None):
-        """Yield (topic, log_time_ns, decoded message) in log-time order."""
+        """Yield (topic, log_time_ns, decoded message) in log-time order (decode's rules)."""
         for topic, t_ns, data in self.raw_messages(topics):
-            yield topic, t_ns, types.deserialize(data, self.topics[topic])
+            yield topic, t_ns, self.decode(topic, data, t_ns)

@@ -27,7 +27,8 @@ from pathlib import Path
 from mcap.records import Channel, Message, Metadata, Schema
 
 from ..errors import LogWriteError, RefuelError
-from .bag import ROSBAG2_RECORD, RUN_METADATA, BagWriter, load_yaml, write_metadata_yaml
+from .bag import (ROSBAG2_RECORD, RUN_METADATA, BagReader, BagWriter, load_yaml,
+                  write_metadata_yaml)
 from .stream import DamagedLog, OverLimit, records
 
 BROKEN = '.broken'
@@ -76,7 +77,7 @@ def _repair(log):
     found = {}  # path -> _Scan: the target is read once, not again among the copies
     if target.is_file() and not target.is_symlink():
         found[target] = _scan(target)
-        if found[target].complete:
+        if found[target].complete and _summary_readable(target):
             return _complete(log, target, found[target])
     copies = _copies(target)
     if not copies:
@@ -278,6 +279,17 @@ def _sync_directory(path):
 
 
 # ------------------------------------------------------------------------------ metadata.yaml
+
+def _summary_readable(path):
+    """True when the readers open path by its summary: every record readable is not enough
+    (a writer that stopped before its summary left a file every tool refused, yet called
+    complete here); such a file is rebuilt with one."""
+    try:
+        BagReader(path)
+    except RefuelError:
+        return False
+    return True
+
 
 def _complete(log, target, found):
     """A complete .mcap: only a missing or damaged metadata.yaml is written again, from the

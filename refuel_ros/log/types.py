@@ -18,6 +18,11 @@ def typestore():
     return get_typestore(Stores.ROS2_KILTED)
 
 
+def known(msgtype):
+    """True for a type name the typestore holds (the ROS 2 Kilted messages)."""
+    return msgtype in typestore().fielddefs
+
+
 def message_classes():
     """Mapping type name ('geometry_msgs/msg/Vector3') -> message class."""
     return typestore().types

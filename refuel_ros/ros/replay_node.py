@@ -16,7 +16,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from rosgraph_msgs.msg import Clock
 
-from ..errors import RefuelError
+from ..errors import RefuelError, fold
 from ..log import BagReader
 from ..messages import CLOCK
 from .lifetime import run_node
@@ -66,7 +66,11 @@ class ReplayNode(Node):
         wanted = [t for t in self.get_parameter('topics').value if t]
         remap = dict(r.split(':=', 1) for r in self.get_parameter('remap').value if ':=' in r)
         self.bag = BagReader(path)
+        _check_span(self.bag)
         self.pubs = self._create_outputs(self.bag, wanted, remap)
+        if not [t for t in self.pubs if t in self.bag.topics]:
+            raise RefuelError(f'{path}: no topic to replay'
+                              + (f' of {", ".join(wanted)}' if wanted else ''))
         self.total = sum(self.bag.counts.get(t, 0) for t in self.pubs)
         self.start = None
         self.published = 0  # messages of this pass
@@ -85,12 +89,17 @@ class ReplayNode(Node):
 
     def _create_outputs(self, bag, wanted, remap):
         types = RclpyTypes()
-        pubs = {}
+        pubs, skipped = {}, []
         for topic, msgtype in bag.topics.items():
             if wanted and topic not in wanted:
                 continue
+            if topic in bag.foreign:  # no ROS 2 type to publish it as (json, unknown, none)
+                skipped.append(f'{topic} ({bag.foreign[topic]})')
+                continue
             pubs[topic] = self.create_publisher(types[msgtype], remap.get(topic, topic),
                                                 _qos(bag, topic))
+        if skipped:
+            self.get_logger().warning(fold('not replayed: ' + ', '.join(skipped), 400))
         if CLOCK not in bag.topics and (not wanted or CLOCK in wanted):
             pubs[CLOCK] = self.create_publisher(Clock, CLOCK, _qos(bag, CLOCK))
             self._synthetic_clock = True
@@ -128,6 +137,19 @@ class ReplayNode(Node):
         self.done = True
         self.get_logger().info('replay finished')
         return 0.1
+
+
+SPAN_MAX_S = 1e9  # the longest run any refuel_ros tool records (31 years)
+
+
+def _check_span(bag):
+    """Refuse a log whose times span more than any recording: a message at 2**63 - 1 ns
+    would make the replay wait for centuries before it (a damaged or foreign log)."""
+    first, last = bag.span_ns
+    if (last - first) * 1e-9 > SPAN_MAX_S:
+        raise RefuelError(f'{bag.mcap_path}: its log times span {(last - first) * 1e-9:.3g} s '
+                          f'(from {first} to {last} ns), more than any recording '
+                          f'({SPAN_MAX_S:g} s); not replayed')
 
 
 def _loop(node, stopping):
