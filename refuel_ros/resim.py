@@ -6,6 +6,7 @@ rules the node used, at the step where the node received them (their log time is
 of that step); for a ``refuel simulate`` log the same integrator settings are re-run. Then each
 recorded output message is compared field by field with the one rebuilt from the new run.
 """
+import heapq
 from dataclasses import dataclass, fields, is_dataclass
 
 import numpy as np
@@ -113,76 +114,83 @@ def resimulate(path):
     builder = MessageBuilder(msgtypes.message_classes(), scenario.tank_index(tr.source),
                              scenario.tank_index(tr.target), sources, sim.slosh_labels,
                              sim.wheel_names)
-    recorded = {}
-    inputs = []
     suffixes = list(output_topics(sources, bool(sim.slosh_labels), bool(sim.wheel_names)))
     suffixes += list(sensor_topics(scenario.sensors)) + list(INPUTS)
-    for topic, t_ns, data in bag.raw_messages():
-        name = _relative(topic, suffixes)  # decoded only where resim uses it
-        if name in INPUTS:
-            inputs.append((t_ns, name, bag.decode(topic, data, t_ns)))
-        elif name is not None:
-            recorded.setdefault(name, {}).setdefault(t_ns, []).append(
-                bag.decode(topic, data, t_ns))
+    pending = []  # recorded inputs not yet applied: (t_ns, name, message)
     if meta.get('generator') == 'sim_node':
-        rebuilt = _rerun_node(sim, builder, meta, inputs, recorded)
-        what = f'sim_node run, {len(inputs)} recorded inputs re-applied'
+        steps = _rerun_node(sim, builder, meta, pending)
+        what = 'sim_node run, {} recorded inputs re-applied'
     else:
-        rebuilt = _rerun_offline(sim, builder, meta)
+        steps = _rerun_offline(sim, builder, meta)
         what = f'refuel simulate run ({meta.get("integrator", "?")})'
-    deviations = [_compare(name, recorded[name], rebuilt.get(name, {}))
-                  for name in sorted(recorded)]
+    tally, inputs = _stream(bag, suffixes, steps, pending)
+    what = what.format(inputs)
+    deviations = [TopicDeviation(name, *tally[name]) for name in sorted(tally)]
     if not any(d.compared for d in deviations):  # 0 over 0 messages is no check at all
         raise RefuelError(f'{path}: no recorded output to compare with the re-run ({what})')
     return deviations, what
 
 
-def _collect(builder, sample, rebuilt, sensors=None, sim=None):
-    """Rebuild one step's messages (and its sensors' readings, as sim_node takes them)."""
-    ns = stamp_ns(sample.t)
-    _collect_messages([(CLOCK, builder.clock(sample.t))] + builder.messages(sample), ns,
-                      rebuilt)
+def _stream(bag, suffixes, steps, pending):
+    """Walk the log and the re-run side by side in time, comparing each recorded output
+    with the re-run's message of its step, so memory holds one step, not the run (a
+    3-minute flat-out log took 721 MB). Returns ({name: [compared, max_abs, unmatched]},
+    inputs seen)."""
+    tally, inputs = {}, 0
+    now, rebuilt = next(steps)
+    for topic, t_ns, data in bag.raw_messages():
+        name = _relative(topic, suffixes)  # decoded only where resim uses it
+        if name is None:
+            continue
+        while t_ns > now:  # the inputs read so far belong to steps up to now
+            now, rebuilt = next(steps, (float('inf'), {}))
+        message = bag.decode(topic, data, t_ns)
+        if name in INPUTS:
+            pending.append((t_ns, name, message))
+            inputs += 1
+            continue
+        entry = tally.setdefault(name, [0, 0.0, 0])
+        expected = rebuilt.get(name) if t_ns == now else None
+        got = np.array(numeric_fields(message))
+        if expected is None or got.shape != expected.shape:
+            entry[2] += 1
+            continue
+        entry[0] += 1
+        entry[1] = max(entry[1], _largest_difference(got, expected))
+    return tally, inputs
+
+
+def _step_messages(builder, sample, sensors=None, sim=None):
+    """{name: numbers} of one step's rebuilt messages (and its sensors' readings, as
+    sim_node takes them), each through CDR as the recorded ones went."""
+    pairs = [(CLOCK, builder.clock(sample.t))] + builder.messages(sample)
     if sensors is not None:
         point = sensors.imu_position
-        reading = sensors.read(sample.t, ns, lambda: sim.sensor_truth(point, sample))
-        _collect_messages(builder.sensor_messages(reading, sensors), ns, rebuilt)
+        reading = sensors.read(sample.t, stamp_ns(sample.t),
+                               lambda: sim.sensor_truth(point, sample))
+        pairs += builder.sensor_messages(reading, sensors)
+    return {name: np.array(numeric_fields(m)) for name, m in _through_cdr(pairs)}
 
 
-def _collect_messages(pairs, ns, rebuilt):
-    """Serialize-and-decode the rebuilt messages so both sides went through CDR."""
-    for topic, message in pairs:
-        msgtype = type(message).__msgtype__
-        copy = msgtypes.deserialize(msgtypes.serialize(message, msgtype), msgtype)
-        rebuilt.setdefault(topic, {})[ns] = copy
-
-
-def _rerun_node(sim, builder, meta, inputs, recorded):
+def _rerun_node(sim, builder, meta, pending):
+    """Yield (t_ns, {name: numbers}) step by step as sim_node ran: before each step, the
+    recorded inputs received up to now (pending, filled by the caller) go through the
+    node's rules (commands.py)."""
     lockstep = meta.get('lockstep') == 'True'
     dt = 1.0 / meta.number('rate_hz')
     commands = Commands(sim, meta.number('max_control_torque', 'inf'),
                         meta.number('control_timeout_s', '0'), lockstep, step_s=dt)
-    if not recorded:
-        raise RefuelError(f'{meta.path}: no recorded output to compare with the re-run')
-    last = max(max(by_time) for by_time in recorded.values())
-    rebuilt = {}
-    pending = sorted(inputs, key=lambda item: item[0])  # stable: file order within a step
-    k = 0
     commands.awaiting = stamp_ns(sim.t) if lockstep else None
     sensors = SensorSuite(sim.scenario.sensors)
     while True:
-        now = stamp_ns(sim.t)
-        _collect(builder, sim.sample(), rebuilt, sensors, sim)
-        if now >= last:
-            break
-        while k < len(pending) and pending[k][0] <= now:
-            _, topic, message = pending[k]
+        yield stamp_ns(sim.t), _step_messages(builder, sim.sample(), sensors, sim)
+        for _, topic, message in pending:  # in file order within a step, as received
             _apply(commands, topic, message)
-            k += 1
+        pending.clear()
         commands.before_step()
         sim.step(dt)
         if lockstep:
             commands.awaiting = stamp_ns(sim.t)
-    return rebuilt
 
 
 def _apply(commands, topic, message):
@@ -210,31 +218,28 @@ def _rerun_offline(sim, builder, meta):
         loop.update({k: meta.number(k) for k in gains})
     run = simulate(sim, meta.number('duration'), meta.number('rate'), step,
                    meta.number('rtol'), lambda done, total: None, loop)
-    rebuilt = {}
-    tr = run.trajectory
-    for i in range(len(tr)):
-        _collect(builder, tr.sample(i), rebuilt)
-    suite = SensorSuite(sim.scenario.sensors)
-    for reading in run.readings:
-        _collect_messages(builder.sensor_messages(reading, suite), stamp_ns(reading.t), rebuilt)
-    return rebuilt
+    tr, suite = run.trajectory, SensorSuite(sim.scenario.sensors)
+    samples = ((stamp_ns(tr.sample(i).t), i, None) for i in range(len(tr)))
+    readings = ((stamp_ns(r.t), -1, r) for r in run.readings)
+    now, step_out = None, {}
+    for ns, i, reading in heapq.merge(samples, readings, key=lambda item: item[0]):
+        if ns != now and now is not None:
+            yield now, step_out
+            step_out = {}
+        now = ns
+        if reading is None:
+            step_out.update(_step_messages(builder, tr.sample(i)))
+        else:
+            step_out.update({name: np.array(numeric_fields(m)) for name, m in _through_cdr(
+                builder.sensor_messages(reading, suite))})
+    if now is not None:
+        yield now, step_out
 
 
-def _compare(topic, recorded, rebuilt):
-    worst, compared, unmatched = 0.0, 0, 0
-    for t_ns, messages in recorded.items():
-        if t_ns not in rebuilt:
-            unmatched += len(messages)
-            continue
-        expected = np.array(numeric_fields(rebuilt[t_ns]))
-        for message in messages:
-            got = np.array(numeric_fields(message))
-            if got.shape != expected.shape:
-                unmatched += 1
-                continue
-            worst = max(worst, _largest_difference(got, expected))
-            compared += 1
-    return TopicDeviation(topic, compared, worst, unmatched)
+def _through_cdr(pairs):
+    for topic, message in pairs:
+        msgtype = type(message).__msgtype__
+        yield topic, msgtypes.deserialize(msgtypes.serialize(message, msgtype), msgtype)
 
 
 def _largest_difference(got, expected):

@@ -57,3 +57,25 @@ def test_node_logs_resimulate_exactly(ros_context, tmp_path):
         assert all(d.unmatched == 0 for d in deviations), deviations
         assert max(d.max_abs for d in deviations) == 0.0, deviations
         assert min(d.compared for d in deviations) >= 120
+
+
+def test_resim_memory_does_not_grow_with_the_log(tmp_path):
+    """Issue 22: resim held every recorded and rebuilt message (a 3-minute flat-out log took
+    721 MB). It walks the log and the re-run side by side now: ten times the log, measured
+    by the peak of what Python allocated (tracemalloc), not by a clock."""
+    import tracemalloc
+    from refuel_ros.cli import main
+    from refuel_ros.resim import resimulate
+    peaks = {}
+    for name, duration in (('short', '10'), ('long', '100')):
+        log = tmp_path / name
+        assert main(['simulate', 'centaur_10', '--duration', duration, '--rate', '20',
+                     '--out', str(log)]) == 0
+        tracemalloc.start()
+        deviations, _ = resimulate(log)
+        peaks[name] = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        assert max(d.max_abs for d in deviations) == 0.0
+    # what is left grows with the re-run's own trajectory (refuel simulate's, about 3 KB a
+    # sample: 2.6 -> 8.2 MB here); holding every message it was 6.0 -> 56 MB (9.4x)
+    assert peaks['long'] < 4.5 * peaks['short'], peaks
