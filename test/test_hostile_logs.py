@@ -10,7 +10,7 @@ import struct
 
 import pytest
 from mcap.reader import make_reader
-from mcap.writer import Writer
+from mcap.writer import IndexType, Writer
 
 from refuel_ros.cli import main
 from refuel_ros.log import types
@@ -32,10 +32,12 @@ def _read(path):
     return schemas, channels, messages, metadata
 
 
-def _write(path, schemas, channels, messages, metadata, statistics=True, chunk_size=1 << 20):
+def _write(path, schemas, channels, messages, metadata, statistics=True, chunk_size=1 << 20,
+           indexes=IndexType.ALL):
     path.mkdir()
     with open(path / f'{path.name}_0.mcap', 'wb') as f:
-        writer = Writer(f, chunk_size=chunk_size, use_statistics=statistics)
+        writer = Writer(f, chunk_size=chunk_size, use_statistics=statistics,
+                        index_types=indexes)
         writer.start(profile='ros2', library='test_hostile_logs')
         ids = {i: writer.register_schema(name, encoding, data)
                for i, (name, encoding, data) in schemas.items()}
@@ -128,6 +130,7 @@ def corpus(good, tmp_path_factory):
     foreign = dict(channels)
     made = {
         'no_statistics': dict(statistics=False),
+        'no_indexes': dict(indexes=IndexType.NONE),
         'schema_id_0': dict(channels={i: (c[0], 0, c[2], c[3]) for i, c in channels.items()}),
         'empty_payloads': dict(messages=[(c, t, b'') for c, t, _ in messages]),
         'random_payloads': dict(messages=[(c, t, rng.randbytes(len(d)))
@@ -271,3 +274,10 @@ def test_replay_leaves_out_what_it_cannot_publish_and_replays_the_rest(corpus, c
         assert replay.published == replay.total > 0
     finally:
         replay.destroy_node()
+
+
+def test_a_log_without_indexes_is_read_by_a_bounded_scan(corpus):
+    """No chunk or metadata index: the run record was not found ("no refuel_ros scenario
+    record") and mcap's reader would inflate each chunk to its declared size."""
+    status, stdout, stderr = _run(['resim', str(corpus['no_indexes'])])
+    assert status == 0 and 'largest deviation 0.000e+00' in stdout, stdout + stderr

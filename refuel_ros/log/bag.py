@@ -19,9 +19,10 @@ from pathlib import Path
 import numpy as np
 import yaml
 from mcap.reader import make_reader
+from mcap.records import Metadata
 
 from ..errors import LogWriteError, RefuelError
-from . import types
+from . import stream, types
 from .mcap_writer import McapWriter, message_rows
 
 _INFINITE = {'sec': 9223372036, 'nsec': 854775807}
@@ -364,6 +365,10 @@ class BagReader:
         if summary is None:
             raise RefuelError(f'{self.mcap_path}: MCAP file has no summary section')
         self._check_chunks(summary)
+        stats = summary.statistics
+        if not summary.chunk_indexes or (not summary.metadata_indexes
+                                         and (stats is None or stats.metadata_count)):
+            self._scan_unindexed()
         self.topics, self.foreign = {}, {}  # topic -> type; topic -> why it is not decoded
         for c in summary.channels.values():
             schema = summary.schemas.get(c.schema_id)  # id 0: none (MCAP spec)
@@ -384,6 +389,21 @@ class BagReader:
             raise RefuelError(f'{self.mcap_path}: a chunk declares {big} bytes uncompressed, '
                               f'more than the {CHUNK_MAX >> 20} MiB this reader inflates; '
                               'not read')
+
+    def _scan_unindexed(self):
+        """A writer that left out the chunk or metadata indexes: mcap's reader would inflate
+        each chunk to its declared size and find no metadata, so the file is read once here
+        first, by the bounded reader (stream.py), for its metadata and its chunks' bounds."""
+        found = {}
+        with self._open() as f:
+            try:
+                for record in stream.records(f):
+                    if isinstance(record, Metadata):
+                        found[record.name] = dict(record.metadata)
+            except stream.DamagedLog as exc:
+                raise RefuelError(f'{self.mcap_path}: not read ({exc}); refuel log repair '
+                                  'rebuilds its index') from None
+        self.metadata = self.metadata or found
 
     def _counts(self, summary):
         """Messages per topic: the statistics record, or (a writer without one) the chunk
