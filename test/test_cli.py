@@ -69,6 +69,7 @@ def test_sweep_rejects_unknown_keys(tmp_path, capsys):
 @pytest.mark.parametrize('value, said', [
     ('0x' + 'f' * 4000, 'is too large for a number'),  # str() of it raised (4 300 digits)
     ('0b' + '1' * 20000, 'is too large for a number'),
+    ('9' * 5000, 'is too large for a number (more than 4 300 digits)'),
     ('!!set [1]', 'is not a comma-separated list of YAML scalars')])
 def test_sweep_set_refuses_a_value_no_scenario_can_hold_in_one_line(value, said, tmp_path,
                                                                     capsys):

@@ -170,6 +170,7 @@ def test_sim_node_refuses_each_hostile_file_in_one_line(corpus, ros_domain, monk
     ('duplicate_key', ":3:1: not valid YAML: duplicate key 'name'"),
     ('deep_flow', 'nested too deeply'),
     ('int_400_digits', 'bodies[0].mass: is too large for a number (400 digits)'),
+    ('int_5000_digits', 'not valid YAML: an integer of more than 4 300 digits'),
     ('hex_4000_f', 'bodies[0].mass: is too large for a number (more than 4 000 digits)'),
     ('binary_version', 'unsupported version <int of 20000 bits, too long to show>'),
     ('set_tag_on_a_sequence', 'not valid YAML: a tag on a node it does not fit'),

@@ -139,6 +139,9 @@ def corpus(good, tmp_path_factory):
         'rate_zero': dict(metadata=_record(metadata, rate='0')),
         'rate_missing': dict(metadata=_record(metadata, rate=None)),
         'no_messages': dict(messages=[]),
+        'rosbag2_record_aliased': dict(metadata=[
+            (n, {'serialized_metadata': 'a: &a [x, x]\nb: [*a, *a]\n'} if n == 'rosbag2' else v)
+            for n, v in metadata]),
         'only_clock': dict(messages=[m for m in messages
                                      if channels[m[0]][0] == '/clock']),
         'nan_values': dict(messages=_set(messages, channels, RATES, math.nan)),
@@ -281,3 +284,12 @@ def test_a_log_without_indexes_is_read_by_a_bounded_scan(corpus):
     record") and mcap's reader would inflate each chunk to its declared size."""
     status, stdout, stderr = _run(['resim', str(corpus['no_indexes'])])
     assert status == 0 and 'largest deviation 0.000e+00' in stdout, stdout + stderr
+
+
+def test_repair_says_why_an_aliased_rosbag2_record_gives_no_metadata_yaml(corpus, tmp_path):
+    import shutil
+    log = tmp_path / 'aliased'
+    shutil.copytree(corpus['rosbag2_record_aliased'], log)
+    status, _, stderr = _run(['log', 'repair', str(log)])
+    assert status == 2 and 'its rosbag2 record is not metadata a log may hold' in stderr
+    assert not (log / 'metadata.yaml').exists()

@@ -301,10 +301,14 @@ def _complete(log, target, found):
         for record in records(f):
             if isinstance(record, Metadata) and record.name == ROSBAG2_RECORD:
                 info = record.metadata.get('serialized_metadata')
-    info = load_yaml(info, _YAML_MAX)
-    if not isinstance(info, dict) or 'version' not in info:
+    if info is None:
         raise RefuelError(f'{target}: complete, but it holds no rosbag2 record to write '
                           'metadata.yaml from')
+    info = load_yaml(info, _YAML_MAX)
+    if not isinstance(info, dict) or 'version' not in info:  # aliases, over 1 MiB, not YAML
+        raise RefuelError(f'{target}: complete, but its rosbag2 record is not metadata a log '
+                          'may hold (malformed, aliased or over 1 MiB); metadata.yaml not '
+                          'written')
     _write_yaml(log, info, {})
     return Repaired('metadata', found.messages, target)
 

@@ -133,11 +133,19 @@ def parse_scenario(text, source='<scenario>'):
     except RecursionError:
         raise ScenarioError(f'{source}: not valid YAML: nested too deeply') from None
     except (ValueError, OverflowError) as exc:  # e.g. an integer of more than 4300 digits
-        raise ScenarioError(f'{source}: not valid YAML: {str(exc)[:SHOW_CHARS]}') from None
+        raise ScenarioError(f'{source}: not valid YAML: {_value_problem(exc)}') from None
     except (TypeError, AttributeError):  # PyYAML's constructors on a node of the wrong kind
         raise ScenarioError(f'{source}: not valid YAML: a tag on a node it does not fit '
                             '(such as !!set on a sequence)') from None
     return scenario_from_dict(data, source, text)
+
+
+def _value_problem(exc):
+    """What PyYAML's constructors raised, said for a user: int() of a decimal of more than
+    4 300 digits raises a message about sys.set_int_max_str_digits."""
+    if 'integer string conversion' in str(exc):
+        return 'an integer of more than 4 300 digits (no scenario value is that large)'
+    return str(exc)[:SHOW_CHARS]
 
 
 def _yaml_problem(exc):

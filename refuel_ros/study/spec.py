@@ -222,9 +222,15 @@ def _parse_set(data, text):
     key = _canonical(data, key)
     try:  # as the scenario reads YAML: 1e-7 is a number
         parsed = [scenario_data(v) if v.strip() else None for v in values.split(',')]
-    except (yaml.YAMLError, ValueError, RecursionError, TypeError, AttributeError):
+    except ValueError as exc:
+        if 'integer string conversion' not in str(exc):
+            raise RefuelError(f'--set {cut(key)}: {cut(values)}: {cut(str(exc))}') from None
+        raise RefuelError(f'--set {cut(key)}: {cut(values)} is too large for a number '
+                          '(more than 4 300 digits)') from None
+    except (yaml.YAMLError, RecursionError, TypeError, AttributeError):
+        hint = ' (a value cannot hold a comma)' if ',' in values else ''
         raise RefuelError(f'--set {cut(key)}: {cut(values)} is not a comma-separated list of '
-                          'YAML scalars (a value cannot hold a comma)') from None
+                          f'YAML scalars{hint}') from None
     for text, value in zip(values.split(','), parsed):  # beyond a float (2**1024): no value
         if isinstance(value, int) and value.bit_length() > 1024:  # and no str() (4300 cap)
             raise RefuelError(f'--set {cut(key)}: {cut(text)} is too large for a number')
