@@ -519,3 +519,29 @@ def test_odd_kept_names_and_foreign_custom_data_are_no_traceback(complete_log, t
     import yaml
     info = yaml.safe_load((foreign / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     assert info['version'] == 9 and info['custom_data'] == {}
+
+
+def test_a_chunk_of_tiny_messages_is_read_in_about_its_own_size(tmp_path):
+    """Issue 22: the bounded reader built a list of a chunk's messages, about nine times the
+    chunk for 16-byte ones (so 2 GB for one of 256 MiB). Now the chunk is walked, then its
+    messages made one at a time: the peak Python allocation (tracemalloc) while reading a
+    6 MiB chunk of 200 000 one-byte messages is 3.8 times the chunk (the decompressor's
+    buffer and its bytes, twice the chunk, at the peak), where the list took 6.5 times."""
+    import tracemalloc
+    bag = BagWriter(tmp_path / 'tiny', {}, chunk_size=8 << 20)
+    bag.add_topic('/refuel/flow_rate_cmd', 'std_msgs/msg/Float64')
+    for k in range(200_000):
+        bag.write('/refuel/flow_rate_cmd', k, b'\x00')
+    bag.close()
+    path = _mcap(tmp_path / 'tiny')
+    with open(path, 'rb') as f:
+        chunks = [c for c in make_reader(f).get_summary().chunk_indexes]
+    biggest = max(c.uncompressed_size for c in chunks)
+    assert biggest > 6 << 20  # one chunk: 32 bytes a record
+    tracemalloc.start()
+    with open(path, 'rb') as f:
+        count = sum(1 for record in records(f) if type(record).__name__ == 'Message')
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert count == 200_000
+    assert peak < 4.5 * biggest, (peak, biggest)

@@ -51,26 +51,47 @@ def records(stream, limit=MAX_RECORD_BYTES):
 
 
 def chunk_records(chunk, limit=MAX_RECORD_BYTES):
-    """The Schema, Channel and Message records of one chunk (others are skipped)."""
+    """The Schema, Channel and Message records of one chunk (others are skipped), all or
+    none: the chunk is walked whole first (its Schema and Channel records read), then its
+    messages are made one at a time in a second walk (a list of them took about nine times
+    the chunk's size for 16-byte messages)."""
     data = _inflate(chunk, limit)
+    definitions = _walk(data)  # raises DamagedLog before anything is yielded
     stream, end = ReadDataStream(io.BytesIO(data)), len(data)
-    out = []
+    while stream.count < end:
+        start = stream.count
+        opcode, length = stream.read1(), stream.read8()
+        if opcode == Opcode.MESSAGE:
+            yield Message.read(stream, length)
+        else:
+            if start in definitions:
+                yield definitions[start]
+            stream.read(length)
+
+
+def _walk(data):
+    """Check a chunk's layout; returns {position: Schema or Channel record}."""
+    stream, end = ReadDataStream(io.BytesIO(data)), len(data)
+    definitions = {}
     try:
         while stream.count < end:
+            start = stream.count
             opcode, length = stream.read1(), stream.read8()
             if length > end - stream.count:
                 raise DamagedLog(f'a record of {length} bytes overruns its chunk')
-            if opcode == Opcode.MESSAGE:
-                out.append(Message.read(stream, length))
-            elif opcode in _IN_CHUNK:
-                start = stream.count
-                out.append(_IN_CHUNK[opcode].read(stream))
-                stream.read(length - (stream.count - start))
+            if opcode == Opcode.MESSAGE and length < 22:  # ids, sequence and two times
+                raise DamagedLog(f'a message record of {length} bytes')
+            if opcode in _IN_CHUNK:
+                body = stream.count
+                definitions[start] = _IN_CHUNK[opcode].read(stream)
+                if stream.count - body > length:
+                    raise DamagedLog('a record longer than it declares')
+                stream.read(length - (stream.count - body))
             else:
                 stream.read(length)
     except (struct.error, ValueError, UnicodeDecodeError, EOFError) as exc:
         raise DamagedLog(f'a damaged record inside a chunk ({_reason(exc)})') from None
-    return out
+    return definitions
 
 
 def _inflate(chunk, limit):
