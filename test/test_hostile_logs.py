@@ -293,3 +293,14 @@ def test_repair_says_why_an_aliased_rosbag2_record_gives_no_metadata_yaml(corpus
     status, _, stderr = _run(['log', 'repair', str(log)])
     assert status == 2 and 'its rosbag2 record is not metadata a log may hold' in stderr
     assert not (log / 'metadata.yaml').exists()
+
+
+def test_a_directory_of_two_mcap_files_is_refused_not_half_read(good, tmp_path):
+    """A split recording (NAME_0.mcap, NAME_1.mcap) was read as its first file alone."""
+    import shutil
+    log = tmp_path / 'split'
+    shutil.copytree(good, log)
+    shutil.copy(log / 'good_0.mcap', log / 'good_1.mcap')
+    status, _, stderr = _run(['info', str(log)])
+    assert status == 2 and '2 .mcap files (good_0.mcap, good_1.mcap' in stderr, stderr
+    assert _run(['info', str(log / 'good_1.mcap')])[0] == 0  # one named file is read

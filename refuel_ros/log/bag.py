@@ -345,6 +345,10 @@ class BagReader:
             files = sorted(path.glob('*.mcap'))
             if not files:
                 raise RefuelError(f'{path}: no .mcap file in this directory; is it a log?')
+            if len(files) > 1:  # a split rosbag2 recording, or a copy: reading one is wrong
+                raise RefuelError(f'{path}: {len(files)} .mcap files ({files[0].name}, '
+                                  f'{files[1].name}, ...); refuel reads one log file: give '
+                                  'the .mcap you mean')
             self.mcap_path = files[0]
         elif path.is_file():  # False for a FIFO or a device
             self.mcap_path = path
