@@ -7,6 +7,7 @@ of that step); for a ``refuel simulate`` log the same integrator settings are re
 recorded output message is compared field by field with the one rebuilt from the new run.
 """
 import heapq
+import math
 from dataclasses import dataclass, fields, is_dataclass
 
 import numpy as np
@@ -25,11 +26,11 @@ from .sensors.suite import SensorSuite
 
 
 INPUTS = (CONTROL_TORQUE, FLOW_RATE_CMD, WHEEL_CMD, THRUSTER_CMD)
-# the refuel_ros record's numbers: key -> (low, high), low excluded where > 0 is needed
-RANGES = {'rate_hz': (0.0, 1e4), 'rate': (0.0, 1e6), 'duration': (0.0, 1e9),
-          'rtol': (0.0, 1.0), 'step': (0.0, 1e9), 'max_control_torque': (-1.0, 1e300),
-          'control_timeout_s': (-1.0, 1e300), 'kp': (-1.0, 1e300), 'kd': (-1.0, 1e300),
-          'k_null': (-1.0, 1e300), 'control_hz': (0.0, 1e6)}
+# the refuel_ros record's numbers: key -> largest value; these must be > 0, the rest >= 0
+HIGHEST = {'rate_hz': 1e4, 'rate': 1e6, 'duration': 1e9, 'rtol': 1.0, 'step': 1e9,
+           'control_hz': 1e6, 'max_control_torque': math.inf, 'control_timeout_s': math.inf,
+           'kp': math.inf, 'kd': math.inf, 'k_null': math.inf}
+POSITIVE = ('rate_hz', 'rate', 'duration', 'rtol', 'step', 'control_hz')
 
 
 class _Record:
@@ -47,15 +48,17 @@ class _Record:
 
     def number(self, key, default=None):
         text = self.meta.get(key, default)
-        low, high = RANGES[key]
         try:
             value = float(text)
         except (TypeError, ValueError):
-            value = None
-        if value is None or not low < value <= high:
+            value = math.nan
+        low_ok = value > 0.0 if key in POSITIVE else value >= 0.0
+        if not (low_ok and value <= HIGHEST[key]):  # NaN fails both
             shown = 'missing' if text is None else repr(str(text)[:40])
+            bound = '(0' if key in POSITIVE else '[0'
             raise RefuelError(f'{self.path}: the refuel_ros record\'s {key} is {shown}, not '
-                              f'a number in ({low:g}, {high:g}]; this log cannot be re-run')
+                              f'a number in {bound}, {HIGHEST[key]:g}]; this log cannot be '
+                              're-run')
         return value
 
 
@@ -219,7 +222,7 @@ def _rerun_offline(sim, builder, meta):
     run = simulate(sim, meta.number('duration'), meta.number('rate'), step,
                    meta.number('rtol'), lambda done, total: None, loop)
     tr, suite = run.trajectory, SensorSuite(sim.scenario.sensors)
-    samples = ((stamp_ns(tr.sample(i).t), i, None) for i in range(len(tr)))
+    samples = ((stamp_ns(float(t)), i, None) for i, t in enumerate(tr.t))
     readings = ((stamp_ns(r.t), -1, r) for r in run.readings)
     now, step_out = None, {}
     for ns, i, reading in heapq.merge(samples, readings, key=lambda item: item[0]):
