@@ -60,6 +60,13 @@ def _foreign(channel, schema):
     return ''
 
 
+def _indexed(f, offset):
+    """Entries of the message index record at offset (opcode, length, channel id, then the
+    entries' byte count; 16 bytes an entry)."""
+    f.seek(offset + 1 + 8 + 2)
+    return int.from_bytes(f.read(4), 'little') // 16
+
+
 def _span(summary):
     """(first, last) log time in ns: the statistics record's, else the chunk indexes'."""
     stats = summary.statistics
@@ -416,20 +423,14 @@ class BagReader:
             per_channel = summary.statistics.channel_message_counts
         else:
             per_channel = {}
-            for index in summary.chunk_indexes:
-                for cid in index.message_index_offsets:
-                    per_channel[cid] = per_channel.get(cid, 0) + self._indexed(index, cid)
+            with self._open() as f:
+                for index in summary.chunk_indexes:
+                    for cid, offset in index.message_index_offsets.items():
+                        per_channel[cid] = per_channel.get(cid, 0) + _indexed(f, offset)
         counts = {}
         for cid, c in summary.channels.items():
             counts[c.topic] = counts.get(c.topic, 0) + per_channel.get(cid, 0)
         return counts
-
-    def _indexed(self, index, channel_id):
-        """Entries of one channel's message index after a chunk (16 bytes each)."""
-        with self._open() as f:
-            f.seek(index.message_index_offsets[channel_id] + 1 + 8 + 2)
-            length = int.from_bytes(f.read(4), 'little')
-            return length // 16
 
     def decode(self, topic, data, t_ns):
         """The message of one record, or a RefuelError naming the topic and time: a foreign
