@@ -121,7 +121,7 @@ def resimulate(path):
     suffixes += list(sensor_topics(scenario.sensors)) + list(INPUTS)
     pending = []  # recorded inputs not yet applied: (t_ns, name, message)
     if meta.get('generator') == 'sim_node':
-        steps = _rerun_node(sim, builder, meta, pending)
+        steps = _rerun_node(sim, builder, meta, pending, bag)
         what = 'sim_node run, {} recorded inputs re-applied'
     else:
         steps = _rerun_offline(sim, builder, meta)
@@ -175,12 +175,13 @@ def _step_messages(builder, sample, sensors=None, sim=None):
     return {name: np.array(numeric_fields(m)) for name, m in _through_cdr(pairs)}
 
 
-def _rerun_node(sim, builder, meta, pending):
+def _rerun_node(sim, builder, meta, pending, bag):
     """Yield (t_ns, {name: numbers}) step by step as sim_node ran: before each step, the
     recorded inputs received up to now (pending, filled by the caller) go through the
     node's rules (commands.py)."""
     lockstep = meta.get('lockstep') == 'True'
     dt = 1.0 / meta.number('rate_hz')
+    _check_steps(meta.path, bag, dt)
     commands = Commands(sim, meta.number('max_control_torque', 'inf'),
                         meta.number('control_timeout_s', '0'), lockstep, step_s=dt)
     commands.awaiting = stamp_ns(sim.t) if lockstep else None
@@ -194,6 +195,18 @@ def _rerun_node(sim, builder, meta, pending):
         sim.step(dt)
         if lockstep:
             commands.awaiting = stamp_ns(sim.t)
+
+
+def _check_steps(path, bag, dt):
+    """The re-run steps to the log's last time: a sim_node log records a dozen messages a
+    step, so more steps than messages (and a margin) is not one run's recording but a late
+    or stray time (one message at 2**63 - 1 ns would have the re-run step for ever)."""
+    steps = bag.span_ns[1] * 1e-9 / dt
+    held = sum(bag.counts.values())
+    if steps > 2 * held + 1000:
+        raise RefuelError(f'{path}: its log times reach {bag.span_ns[1] * 1e-9:.6g} s, '
+                          f'{steps:.3g} steps of {dt:g} s, for {held} messages: not one run '
+                          'recorded step by step; resim would step through all of them')
 
 
 def _apply(commands, topic, message):

@@ -131,6 +131,10 @@ def corpus(good, tmp_path_factory):
     made = {
         'no_statistics': dict(statistics=False),
         'no_indexes': dict(indexes=IndexType.NONE),
+        'no_statistics_no_indexes': dict(statistics=False, indexes=IndexType.NONE),
+        'late_message_sim_node': dict(  # a sim_node run record and one message 28 h late
+            metadata=_record(metadata, generator='sim_node', rate_hz='100'),
+            messages=messages + [(att, 10 ** 14, messages[-1][2])]),
         'schema_id_0': dict(channels={i: (c[0], 0, c[2], c[3]) for i, c in channels.items()}),
         'empty_payloads': dict(messages=[(c, t, b'') for c, t, _ in messages]),
         'random_payloads': dict(messages=[(c, t, rng.randbytes(len(d)))
@@ -149,12 +153,19 @@ def corpus(good, tmp_path_factory):
         'huge_values': dict(messages=_set(messages, channels, RATES, 1.7e308)),
         'subnormal_values': dict(messages=_set(messages, channels, ATTITUDE, 5e-324)),
         'time_2_63': dict(messages=messages + [(att, 2 ** 63 - 1, messages[-1][2])]),
+        'time_2_63_no_indexes': dict(messages=messages + [(att, 2 ** 63 - 1, messages[-1][2])],
+                                     statistics=False, indexes=IndexType.NONE),
         'eight_mib_messages': dict(messages=[(att, k, bytes(8 << 20)) for k in range(48)]),
     }
     foreign[att] = (ATTITUDE, 900, 'json', {})
     made['foreign_json'] = dict(
         schemas={**schemas, 900: ('Attitude', 'jsonschema', b'{}')}, channels=foreign,
         messages=[(c, t, b'{"w": 1}' if c == att else d) for c, t, d in messages])
+    clock = _topic_id(channels, '/clock')
+    made['foreign_clock'] = dict(
+        schemas={**schemas, 902: ('Clock', 'jsonschema', b'{}')},
+        channels={**channels, clock: ('/clock', 902, 'json', {})},
+        messages=[(c, t, b'{}' if c == clock else d) for c, t, d in messages])
     unknown = dict(channels)
     unknown[att] = (ATTITUDE, 901, 'cdr', {})
     made['unknown_type'] = dict(
@@ -198,6 +209,7 @@ REFUSED = {  # (case, tool) -> what the one line says
     ('eight_mib_messages', 'plot'): 'more than any this package writes',
     ('no_summary', 'info'): 'no summary section',
     ('chunk_declares_3_gib', 'info'): 'declares 3221225472 bytes uncompressed',
+    ('late_message_sim_node', 'resim'): 'not one run recorded step by step',
     ('chunk_declares_3_gib', 'resim'): 'declares 3221225472 bytes uncompressed',
 }
 
@@ -226,8 +238,10 @@ def test_nan_where_a_number_was_recorded_is_a_deviation_not_zero(corpus):
     assert status == 1 or 'inf' in stdout, stdout  # a deviation, said as such
 
 
-def test_a_log_without_statistics_is_counted_from_its_index(corpus, good):
-    status, stdout, _ = _run(['info', str(corpus['no_statistics'])])
+@pytest.mark.parametrize('case', ['no_statistics', 'no_statistics_no_indexes'])
+def test_a_log_without_statistics_is_counted_from_its_index_or_a_scan(corpus, good, case):
+    """Without statistics and indexes every count was 0 (and replay's span check passed)."""
+    status, stdout, _ = _run(['info', str(corpus[case])])
     assert status == 0
     assert stdout.split('\n', 2)[2] == _run(['info', str(good)])[1].split('\n', 2)[2]
 
@@ -250,12 +264,14 @@ def test_replay_refuses_a_log_spanning_centuries_at_once(corpus):
     from refuel_ros.log import BagReader
     from refuel_ros.ros.replay_node import _check_span
     _check_span(BagReader(corpus['no_statistics']))
-    with pytest.raises(RefuelError, match=r'span 9\.22e\+09 s .* not replayed'):
-        _check_span(BagReader(corpus['time_2_63']))
+    for case in ('time_2_63', 'time_2_63_no_indexes'):
+        with pytest.raises(RefuelError, match=r'span 9\.22e\+09 s .* not replayed'):
+            _check_span(BagReader(corpus[case]))
 
 
 @pytest.mark.ros
-@pytest.mark.parametrize('case', ['foreign_json', 'unknown_type', 'schema_id_0'])
+@pytest.mark.parametrize('case', ['foreign_json', 'unknown_type', 'schema_id_0',
+                                  'foreign_clock'])
 def test_replay_leaves_out_what_it_cannot_publish_and_replays_the_rest(corpus, case,
                                                                        ros_context):
     """A foreign encoding, an unknown type or a missing schema was an internal error
@@ -271,7 +287,10 @@ def test_replay_leaves_out_what_it_cannot_publish_and_replays_the_rest(corpus, c
         return
     replay = ReplayNode(context=ros_context, parameter_overrides=overrides)
     try:
-        assert ATTITUDE not in replay.pubs and RATES in replay.pubs
+        if case == 'foreign_clock':  # a clock built from the log times instead
+            assert replay._synthetic_clock and '/clock' in replay.pubs
+        else:
+            assert ATTITUDE not in replay.pubs and RATES in replay.pubs
         while not replay.done:
             replay.tick()
         assert replay.published == replay.total > 0

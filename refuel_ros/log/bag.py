@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 from mcap.reader import make_reader
-from mcap.records import Metadata
+from mcap.records import Message, Metadata
 
 from ..errors import LogWriteError, RefuelError
 from . import stream, types
@@ -377,9 +377,10 @@ class BagReader:
             raise RefuelError(f'{self.mcap_path}: MCAP file has no summary section')
         self._check_chunks(summary)
         stats = summary.statistics
+        scanned = None  # (counts by channel, first and last log time) when read whole
         if not summary.chunk_indexes or (not summary.metadata_indexes
                                          and (stats is None or stats.metadata_count)):
-            self._scan_unindexed()
+            scanned = self._scan_unindexed()
         self.topics, self.foreign = {}, {}  # topic -> type; topic -> why it is not decoded
         for c in summary.channels.values():
             schema = summary.schemas.get(c.schema_id)  # id 0: none (MCAP spec)
@@ -389,8 +390,13 @@ class BagReader:
                 self.foreign[c.topic] = why
         self.offered_qos = {c.topic: parse_qos(c.metadata.get('offered_qos_profiles', ''))
                             or [] for c in summary.channels.values()}
-        self.counts = self._counts(summary)
-        self.span_ns = _span(summary)
+        if scanned is not None and stats is None:  # the scan's counts and times, exact
+            per_channel, self.span_ns = scanned
+        else:
+            per_channel, self.span_ns = self._per_channel(summary), _span(summary)
+        self.counts = {}
+        for cid, c in summary.channels.items():
+            self.counts[c.topic] = self.counts.get(c.topic, 0) + per_channel.get(cid, 0)
 
     def _check_chunks(self, summary):
         """Refuse, before inflating anything, a chunk that declares more than a log holds:
@@ -405,32 +411,34 @@ class BagReader:
         """A writer that left out the chunk or metadata indexes: mcap's reader would inflate
         each chunk to its declared size and find no metadata, so the file is read once here
         first, by the bounded reader (stream.py), for its metadata and its chunks' bounds."""
-        found = {}
+        found, per_channel, first, last = {}, {}, None, None
         with self._open() as f:
             try:
                 for record in stream.records(f):
                     if isinstance(record, Metadata):
                         found[record.name] = dict(record.metadata)
+                    elif isinstance(record, Message):
+                        cid, t = record.channel_id, record.log_time
+                        per_channel[cid] = per_channel.get(cid, 0) + 1
+                        first = t if first is None else min(first, t)
+                        last = t if last is None else max(last, t)
             except stream.DamagedLog as exc:
                 raise RefuelError(f'{self.mcap_path}: not read ({exc}); refuel log repair '
                                   'rebuilds its index') from None
         self.metadata = self.metadata or found
+        return per_channel, (first or 0, last or 0)
 
-    def _counts(self, summary):
-        """Messages per topic: the statistics record, or (a writer without one) the chunk
-        indexes' message indexes, counted without inflating a chunk."""
+    def _per_channel(self, summary):
+        """Messages per channel id: the statistics record, or (a writer without one) the
+        chunk indexes' message indexes, counted without inflating a chunk."""
         if summary.statistics is not None:
-            per_channel = summary.statistics.channel_message_counts
-        else:
-            per_channel = {}
-            with self._open() as f:
-                for index in summary.chunk_indexes:
-                    for cid, offset in index.message_index_offsets.items():
-                        per_channel[cid] = per_channel.get(cid, 0) + _indexed(f, offset)
-        counts = {}
-        for cid, c in summary.channels.items():
-            counts[c.topic] = counts.get(c.topic, 0) + per_channel.get(cid, 0)
-        return counts
+            return summary.statistics.channel_message_counts
+        per_channel = {}
+        with self._open() as f:
+            for index in summary.chunk_indexes:
+                for cid, offset in index.message_index_offsets.items():
+                    per_channel[cid] = per_channel.get(cid, 0) + _indexed(f, offset)
+        return per_channel
 
     def decode(self, topic, data, t_ns):
         """The message of one record, or a RefuelError naming the topic and time: a foreign

@@ -68,10 +68,11 @@ class ReplayNode(Node):
         self.bag = BagReader(path)
         _check_span(self.bag)
         self.pubs = self._create_outputs(self.bag, wanted, remap)
-        if not [t for t in self.pubs if t in self.bag.topics]:
+        if not [t for t in self.pubs if t in self.bag.topics and t not in self.bag.foreign]:
             raise RefuelError(f'{path}: no topic to replay'
                               + (f' of {", ".join(wanted)}' if wanted else ''))
-        self.total = sum(self.bag.counts.get(t, 0) for t in self.pubs)
+        self.total = sum(self.bag.counts.get(t, 0) for t in self.pubs
+                         if t not in self.bag.foreign)
         self.start = None
         self.published = 0  # messages of this pass
         self.lateness = []  # actual − scheduled publish time of every message (s)
@@ -82,7 +83,8 @@ class ReplayNode(Node):
 
     def _open_pass(self):
         """Start reading the log from its first message (pending: the next one, or None)."""
-        self._reading = self.bag.raw_messages([t for t in self.pubs if t in self.bag.topics])
+        self._reading = self.bag.raw_messages([t for t in self.pubs if t in self.bag.topics
+                                               and t not in self.bag.foreign])
         self.pending = next(self._reading, None)
         self.t0 = self.pending[1] if self.pending else 0
         self._last_offset = None
@@ -100,7 +102,7 @@ class ReplayNode(Node):
                                                 _qos(bag, topic))
         if skipped:
             self.get_logger().warning(fold('not replayed: ' + ', '.join(skipped), 400))
-        if CLOCK not in bag.topics and (not wanted or CLOCK in wanted):
+        if (CLOCK not in bag.topics or CLOCK in bag.foreign) and (not wanted or CLOCK in wanted):
             pubs[CLOCK] = self.create_publisher(Clock, CLOCK, _qos(bag, CLOCK))
             self._synthetic_clock = True
         else:
