@@ -194,7 +194,7 @@ def _run(argv):
 TOOLS = {
     'info': lambda log, out, good: ['info', str(log)],
     'plot': lambda log, out, good: ['plot', str(log), '--out', str(out)],
-    'compare': lambda log, out, good: ['compare', str(good), str(log), '--out', str(out)],
+    'compare': lambda log, out, good: ['compare', str(good), str(log)],  # numbers; plot draws
     'resim': lambda log, out, good: ['resim', str(log)],
     'export': lambda log, out, good: ['export', str(log), '--csv', str(out)],
 }
@@ -214,23 +214,44 @@ REFUSED = {  # (case, tool) -> what the one line says
 }
 
 
-@pytest.mark.parametrize('tool', sorted(TOOLS))
+# cases that differ from the good log only in what resim, repair or replay read: drawn once
+RECORD_ONLY = ('rate_fast', 'rate_zero', 'rate_missing', 'late_message_sim_node',
+               'rosbag2_record_aliased')
+
+
+CASES = ('chunk_declares_3_gib', 'eight_mib_messages', 'empty_payloads', 'foreign_clock',
+         'foreign_json', 'huge_values', 'inf_values', 'late_message_sim_node', 'nan_values',
+         'no_indexes', 'no_messages', 'no_statistics', 'no_statistics_no_indexes',
+         'no_summary', 'only_clock', 'random_payloads', 'rate_fast', 'rate_missing',
+         'rate_zero', 'rosbag2_record_aliased', 'schema_id_0', 'subnormal_values',
+         'time_2_63', 'time_2_63_no_indexes', 'unknown_type')
+
+
+def test_the_corpus_is_every_case(corpus):
+    assert sorted(corpus) == sorted(CASES)
+
+
+RUNS = [(tool, case) for tool in sorted(TOOLS) for case in CASES
+        if not (tool in ('plot', 'compare') and case in RECORD_ONLY[1:])]
+
+
+@pytest.mark.parametrize('tool, case', RUNS)
 def test_every_offline_tool_reads_or_refuses_each_hostile_log_in_one_line(
-        corpus, good, tool, tmp_path):
-    for case, log in sorted(corpus.items()):
-        out = tmp_path / case
-        status, stdout, stderr = _run(TOOLS[tool](log, out, good))
-        where = f'{case}, {tool}: status {status}\n{stdout[-500:]}\n{stderr[-2000:]}'
-        assert status in (0, 2) and 'Traceback' not in stderr, where
-        if status == 2:
-            lines = stderr.strip().splitlines()
-            assert len(lines) == 1 and lines[0].startswith('refuel: error: '), where
-        else:  # 0: it wrote what it was asked, and warned of nothing (numpy's noise)
-            assert not stderr.strip(), where
-            assert tool not in ('plot', 'export') or any(out.iterdir()), where
-        said = REFUSED.get((case, tool), '')
-        if said != '':
-            assert status == 2 and (said is None or said in stderr), where
+        corpus, good, tool, case, tmp_path):
+    """One (tool, log) a test, so that the suite's workers share the drawing."""
+    out = tmp_path / case
+    status, stdout, stderr = _run(TOOLS[tool](corpus[case], out, good))
+    where = f'{case}, {tool}: status {status}\n{stdout[-500:]}\n{stderr[-2000:]}'
+    assert status in (0, 2) and 'Traceback' not in stderr, where
+    if status == 2:
+        lines = stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith('refuel: error: '), where
+    else:  # 0: it wrote what it was asked, and warned of nothing (numpy's noise)
+        assert not stderr.strip(), where
+        assert tool not in ('plot', 'export') or any(out.iterdir()), where
+    said = REFUSED.get((case, tool), '')
+    if said != '':
+        assert status == 2 and (said is None or said in stderr), where
 
 
 def test_nan_where_a_number_was_recorded_is_a_deviation_not_zero(corpus):
