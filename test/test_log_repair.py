@@ -339,19 +339,24 @@ def test_a_decompression_bomb_is_refused_at_its_declared_size(tmp_path):
     assert _digest(_mcap(tmp_path / 'bomb')) == before
 
 
+# The child's own peak RSS in kB: VmHWM of its address space. ru_maxrss is not it: Linux
+# keeps it across fork and exec, so a child of a pytest worker of 250 MB reported 251 MB.
+_PEAK_RSS = ("print(next(line.split()[1] for line in open('/proc/self/status')"
+             " if line.startswith('VmHWM')))\n")
+
+
 @pytest.mark.process
 def test_a_chunk_that_inflates_past_its_declared_size_is_cut_there(tmp_path):
     """The chunk says 1 MiB and holds 300 MiB: the decompressor's output is capped, so memory
     stays near the declared size (measured in a child process: its peak RSS)."""
     _bomb(tmp_path / 'liar', 300 << 20, declared=1 << 20)
-    code = ('import resource\n'
-            'from refuel_ros.log import stream\n'
+    code = ('from refuel_ros.log import stream\n'
             f'f = open({str(_mcap(tmp_path / "liar"))!r}, "rb")\n'
             'try:\n'
             '    list(stream.records(f))\n'
             'except stream.DamagedLog as exc:\n'
             '    print(exc)\n'
-            'print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n')
+            + _PEAK_RSS)
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                          timeout=300, check=True).stdout.splitlines()
     assert 'not the 1048576 it declares' in out[0]
@@ -372,9 +377,9 @@ def test_billion_laughs_in_the_qos_metadata_is_copied_not_expanded(tmp_path):
                              encoding='cdr', count=0)
     bag.write('/x', 1, bytes(12))
     bag.flush()
-    code = ('import resource\nfrom refuel_ros.log.repair import repair\n'
+    code = ('from refuel_ros.log.repair import repair\n'
             f'print(repair({str(log)!r}).messages)\n'
-            'print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n')
+            + _PEAK_RSS)
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                          timeout=300, check=True).stdout.split()
     assert out[0] == '1' and int(out[1]) < 250_000
