@@ -68,11 +68,13 @@ class ReplayNode(Node):
         self.bag = BagReader(path)
         _check_span(self.bag)
         self.pubs = self._create_outputs(self.bag, wanted, remap)
-        if not [t for t in self.pubs if t in self.bag.topics and t not in self.bag.foreign]:
+        # the topics read from the log (a synthetic /clock is built, not read)
+        self.from_log = [t for t in self.pubs if t in self.bag.topics
+                         and t not in self.bag.foreign]
+        if not self.from_log:
             raise RefuelError(f'{path}: no topic to replay'
                               + (f' of {", ".join(wanted)}' if wanted else ''))
-        self.total = sum(self.bag.counts.get(t, 0) for t in self.pubs
-                         if t not in self.bag.foreign)
+        self.total = sum(self.bag.counts[t] for t in self.from_log)
         self.start = None
         self.published = 0  # messages of this pass
         self.lateness = []  # actual − scheduled publish time of every message (s)
@@ -83,8 +85,7 @@ class ReplayNode(Node):
 
     def _open_pass(self):
         """Start reading the log from its first message (pending: the next one, or None)."""
-        self._reading = self.bag.raw_messages([t for t in self.pubs if t in self.bag.topics
-                                               and t not in self.bag.foreign])
+        self._reading = self.bag.raw_messages(self.from_log)
         self.pending = next(self._reading, None)
         self.t0 = self.pending[1] if self.pending else 0
         self._last_offset = None
