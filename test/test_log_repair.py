@@ -16,14 +16,22 @@ from pathlib import Path
 
 import pytest
 from mcap.reader import make_reader
-from mcap.records import Chunk
+from mcap.records import Channel, Chunk, Schema
 
 from refuel_ros.simulation import Simulator
 from refuel_ros.errors import LogWriteError, RefuelError
 from refuel_ros.log import BagReader, BagWriter, write_trajectory
+from refuel_ros.log.bag import load_yaml
 from refuel_ros.log.repair import describe, repair
 from refuel_ros.log.stream import DamagedLog, records
 from refuel_ros.scenario import load_scenario
+
+
+def _killed(bag):
+    """What a writer killed now leaves: its chunks on disk, no summary, the directory's lock
+    dropped (the kernel drops it when a process dies)."""
+    bag.flush()
+    bag.abandon()
 
 
 @pytest.fixture(scope='module')
@@ -202,8 +210,8 @@ def test_ctrl_c_during_a_repair_leaves_every_file_as_it_was(complete_log, tmp_pa
         if len(written) == 5000:
             raise KeyboardInterrupt
         return real_write(self, *args, **kwargs)
-    real_write = BagWriter.write
-    monkeypatch.setattr(BagWriter, 'write', interrupted)
+    real_write = BagWriter.write_channel
+    monkeypatch.setattr(BagWriter, 'write_channel', interrupted)
     with pytest.raises(KeyboardInterrupt):
         repair(cut)
     assert {name: _digest(cut / name) for name in _files(cut)} == before
@@ -252,12 +260,11 @@ def test_publish_times_sequences_resets_and_foreign_encodings_survive(tmp_path):
     bag.write('/refuel/flow_rate_cmd', 1_000, bytes(12), sequence=7, publish_ns=900)
     bag.add_metadata('refuel_ros_reset_1', {'before_t_ns': 1_500})
     bag.write('/refuel/flow_rate_cmd', 2_000, bytes(12), sequence=8, publish_ns=1_900)
-    bag._mcap.register_schema('foreign', 'jsonschema', b'{}')
-    channel = bag._mcap.register_channel('/foreign', 'json', 2, {'x': 'y'})
-    bag._topics['/foreign'] = dict(channel=channel, type='foreign', qos=[], hash='',
-                                   encoding='json', count=0)
-    bag.write('/foreign', 2_500, b'{"a": 1}')
-    bag.flush()  # the writer is killed here: no summary
+    foreign = bag.copy_channel(Channel(id=9, topic='/foreign', message_encoding='json',
+                                       metadata={'x': 'y'}, schema_id=7),
+                               Schema(id=7, data=b'{}', encoding='jsonschema', name='foreign'))
+    bag.write_channel(foreign, 2_500, b'{"a": 1}')
+    _killed(bag)  # no summary
     result = repair(log)
     assert result.messages == 3
     with open(_mcap(log), 'rb') as f:
@@ -277,11 +284,9 @@ def test_publish_times_sequences_resets_and_foreign_encodings_survive(tmp_path):
 def test_a_channel_without_a_schema_is_copied_without_one(tmp_path):
     log = tmp_path / 'noschema'
     bag = BagWriter(log, {})
-    channel = bag._mcap.register_channel('/raw', 'cdr', 0, {})
-    bag._topics['/raw'] = dict(channel=channel, type='', qos=[], hash='', encoding='cdr',
-                               count=0)
-    bag.write('/raw', 5, b'abcd')
-    bag.flush()
+    raw = Channel(id=3, topic='/raw', message_encoding='cdr', metadata={}, schema_id=0)
+    bag.write_channel(bag.copy_channel(raw, None), 5, b'abcd')
+    _killed(bag)
     assert repair(log).messages == 1
     with open(_mcap(log), 'rb') as f:
         assert [c.schema_id for c in make_reader(f).get_summary().channels.values()] == [0]
@@ -320,7 +325,7 @@ def _bomb(path, size, declared=None):
     Chunk(compression='zstd', data=data, message_start_time=0, message_end_time=0,
           uncompressed_crc=0, uncompressed_size=declared or size).write(builder)
     bag._file.write(builder.end())
-    bag._file.close()
+    bag.abandon()
     return len(data)
 
 
@@ -371,12 +376,12 @@ def test_billion_laughs_in_the_qos_metadata_is_copied_not_expanded(tmp_path):
         f'*{chr(97 + i)}]\n' for i in range(9))
     log = tmp_path / 'laughs'
     bag = BagWriter(log, {})
-    bag._mcap.register_schema('std_msgs/msg/Float64', 'ros2msg', b'float64 data\n')
-    channel = bag._mcap.register_channel('/x', 'cdr', 1, {'offered_qos_profiles': laughs})
-    bag._topics['/x'] = dict(channel=channel, type='std_msgs/msg/Float64', qos=[], hash='',
-                             encoding='cdr', count=0)
-    bag.write('/x', 1, bytes(12))
-    bag.flush()
+    channel = bag.copy_channel(Channel(id=1, topic='/x', message_encoding='cdr',
+                                       metadata={'offered_qos_profiles': laughs}, schema_id=1),
+                               Schema(id=1, data=b'float64 data\n', encoding='ros2msg',
+                                      name='std_msgs/msg/Float64'))
+    bag.write_channel(channel, 1, bytes(12))
+    _killed(bag)
     code = ('from refuel_ros.log.repair import repair\n'
             f'print(repair({str(log)!r}).messages)\n'
             + _PEAK_RSS)
@@ -550,3 +555,70 @@ def test_a_chunk_of_tiny_messages_is_read_in_about_its_own_size(tmp_path):
     tracemalloc.stop()
     assert count == 200_000
     assert peak < 4.5 * biggest, (peak, biggest)
+
+
+def test_two_channels_of_one_topic_and_the_attachments_are_copied(tmp_path):
+    """A foreign writer may put two channels (two encodings) on one topic and attach files:
+    the repair keeps both channels apart and every attachment, byte for byte."""
+    from mcap.records import Attachment
+    log = tmp_path / 'two'
+    bag = BagWriter(log, {})
+    schema = Schema(id=1, data=b'float64 data\n', encoding='ros2msg', name='std_msgs/msg/Float64')
+    cdr = bag.copy_channel(Channel(id=4, topic='/x', message_encoding='cdr', metadata={},
+                                   schema_id=1), schema)
+    json = bag.copy_channel(Channel(id=5, topic='/x', message_encoding='json', metadata={},
+                                    schema_id=0), None)
+    blob = os.urandom(3000)
+    bag.add_attachment(Attachment(create_time=7, log_time=8, name='calib.bin',
+                                  media_type='application/octet-stream', data=blob))
+    for k in range(4):
+        bag.write_channel(cdr if k % 2 else json, 10 + k, bytes([k]) * 12)
+    _killed(bag)
+    assert repair(log).messages == 4
+    with open(_mcap(log), 'rb') as f:
+        reader = make_reader(f)
+        got = [(c.message_encoding, m.log_time, m.data[0]) for _, c, m in reader.iter_messages()]
+        attachments = [(a.name, a.media_type, a.log_time, a.create_time, a.data)
+                       for a in reader.iter_attachments()]
+        channels = reader.get_summary().channels
+    assert got == [('json', 10, 0), ('cdr', 11, 1), ('json', 12, 2), ('cdr', 13, 3)]
+    assert sorted((c.topic, c.message_encoding) for c in channels.values()) == [
+        ('/x', 'cdr'), ('/x', 'json')]
+    assert attachments == [('calib.bin', 'application/octet-stream', 8, 7, blob)]
+    info = load_yaml((log / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert [(t['topic_metadata']['serialization_format'], t['message_count'])
+            for t in info['topics_with_message_count']] == [('cdr', 2), ('json', 2)]
+
+
+_HOLD = ('import sys\nfrom refuel_ros.log.bag import BagWriter\n'
+         'bag = BagWriter(sys.argv[1], {})\n'
+         "bag.add_topic('/refuel/flow_rate_cmd', 'std_msgs/msg/Float64')\n"
+         "bag.write('/refuel/flow_rate_cmd', 1, bytes(12))\nbag.flush()\n"
+         "print('writing', flush=True)\nsys.stdin.readline()\n")
+
+
+def test_a_log_still_being_written_is_not_repaired(tmp_path):
+    """A recorder holds its directory's lock while it writes: a repair then (or a second
+    repair) changes nothing and says why; once the writer is gone, the repair runs."""
+    log = tmp_path / 'live'
+    writer = subprocess.Popen([sys.executable, '-c', _HOLD, str(log)], stdin=subprocess.PIPE,
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        assert writer.stdout.readline() == 'writing\n'  # its lock is held from here
+        before = {name: _digest(log / name) for name in _files(log)}
+        with pytest.raises(RefuelError, match='another process is writing this log.*nothing '
+                                              'was changed'):
+            repair(log)
+        assert {name: _digest(log / name) for name in _files(log)} == before
+    finally:
+        writer.kill()  # as a crash: no summary, and the kernel drops the lock
+        writer.wait(timeout=60)
+    assert repair(log).messages == 1
+
+
+def test_a_directory_named_like_the_mcap_file_is_refused(tmp_path):
+    log = tmp_path / 'odd'
+    (log / 'odd_0.mcap').mkdir(parents=True)
+    with pytest.raises(RefuelError, match='a directory, not an MCAP file; nothing was changed'):
+        repair(log)
+    assert (log / 'odd_0.mcap').is_dir()

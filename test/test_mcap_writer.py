@@ -1,6 +1,6 @@
 """Our MCAP writer against the mcap library's: the same calls give the same file, byte for
 byte, whether messages come one by one or in blocks, across chunk boundaries, flushes and
-metadata records written while a chunk is open."""
+metadata and attachment records written while a chunk is open."""
 import io
 import random
 
@@ -26,6 +26,9 @@ def _script(seed, n_steps=3000):
         calls.append(('block', block))
         if rng.random() < 0.003:
             calls.append(('metadata', f'm{step}', {'step': str(step)}))
+        if rng.random() < 0.002:
+            calls.append(('attachment', t, t - 3, f'a{step}.bin', 'application/octet-stream',
+                          rng.randbytes(rng.choice((0, 5, 3000)))))
         if rng.random() < 0.002:
             calls.append(('flush',))
         if step == n_steps // 2:
@@ -57,6 +60,9 @@ def _apply_library(w, call):
                           sequence=3)
     elif kind == 'metadata':
         w.add_metadata(call[1], call[2])
+    elif kind == 'attachment':
+        w.add_attachment(log_time=call[1], create_time=call[2], name=call[3],
+                         media_type=call[4], data=call[5])
     elif kind == 'flush':
         w.flush()
     elif kind == 'finish':
@@ -80,6 +86,8 @@ def _ours(calls, chunk_size, blocks):
             w.register_channel(call[1], 'cdr', call[2], call[3])
         elif call[0] == 'metadata':
             w.add_metadata(call[1], call[2])
+        elif call[0] == 'attachment':
+            w.add_attachment(*call[1:])
         elif call[0] == 'flush':
             w.flush()
         else:
@@ -107,6 +115,7 @@ def test_same_file_as_the_mcap_library_byte_for_byte(seed, chunk_size, blocks):
     summary = make_reader(io.BytesIO(got)).get_summary()
     assert summary.statistics.message_count == sum(
         len(c[1]) for c in calls if c[0] == 'block')
+    assert len(summary.attachment_indexes) == sum(c[0] == 'attachment' for c in calls) > 0
 
 
 def test_an_empty_file_matches_too():

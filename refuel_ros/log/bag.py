@@ -22,7 +22,7 @@ from mcap.reader import make_reader
 from mcap.records import Message, Metadata
 
 from ..errors import LogWriteError, RefuelError
-from . import stream, types
+from . import lock, stream, types
 from .mcap_writer import McapWriter, message_rows
 
 _INFINITE = {'sec': 9223372036, 'nsec': 854775807}
@@ -153,18 +153,24 @@ class BagWriter:
         self.data_path = Path(data_path) if data_path else self.path / self.file_name
         self._staged = data_path is not None
         self.failed = None  # the error that stopped writing, if one did
+        self._lock = None  # a repair (staged) holds the directory's lock itself
         try:
             if file_name is None:
                 if self.path.exists() or self.path.is_symlink():
                     raise RefuelError(f'{self.path}: already exists; choose a new log '
                                       'directory')
                 self.path.mkdir(parents=True)
+                self._lock = lock.hold(self.path)
             self._file = open(self.data_path, 'xb' if data_path else 'wb')
+        except lock.Busy:
+            raise RefuelError(f'{self.path}: another process is writing this log') from None
         except OSError as exc:
+            self._unlock()
             raise RefuelError(f'{self.path}: cannot create a log here: '
                               f'{exc.strerror or exc}') from None
         self._mcap = McapWriter(self._file, chunk_size=chunk_size)
-        self._topics = {}  # name -> dict(channel, type, qos, hash, count)
+        self._channels = {}  # channel id -> dict(name, channel, type, qos, hash, count)
+        self._topics = {}  # name -> its first channel's dict
         self._schemas = {}
         self._first = None
         self._last = None
@@ -190,15 +196,14 @@ class BagWriter:
                           qos)
 
     def copy_channel(self, channel, schema):
-        """Register a topic as another MCAP file holds it: mcap Channel and Schema records
-        (schema None for a channel without one), encodings and channel metadata as they are."""
-        if channel.topic in self._topics:
-            return
+        """Register a channel as another MCAP file holds it: mcap Channel and Schema records
+        (schema None for a channel without one), encodings and channel metadata as they are.
+        Returns the new channel's id for write_channel: two channels of one topic stay two."""
         metadata = dict(channel.metadata)
         qos = parse_qos(metadata.get('offered_qos_profiles', '')) or []
-        self._add_channel(channel.topic, schema.name if schema else '',
-                          (schema.encoding, schema.data) if schema else None,
-                          channel.message_encoding, metadata, qos)
+        return self._add_channel(channel.topic, schema.name if schema else '',
+                                 (schema.encoding, schema.data) if schema else None,
+                                 channel.message_encoding, metadata, qos)['channel']
 
     def _add_channel(self, name, msgtype, schema, message_encoding, metadata, qos):
         if schema is not None and (msgtype, schema) not in self._schemas:
@@ -211,17 +216,24 @@ class BagWriter:
                 schema_id=0 if schema is None else self._schemas[msgtype, schema],
                 metadata=metadata)
         type_hash = metadata.get('topic_type_hash', '')
-        self._topics[name] = {'channel': channel, 'type': msgtype, 'qos': qos,
-                              'hash': type_hash, 'encoding': message_encoding, 'count': 0}
+        entry = {'name': name, 'channel': channel, 'type': msgtype, 'qos': qos,
+                 'hash': type_hash, 'encoding': message_encoding, 'count': 0}
+        self._channels[channel] = entry
+        self._topics.setdefault(name, entry)
+        return entry
 
     def write(self, name, t_ns, data, sequence=0, publish_ns=None):
         """Append CDR bytes of a registered topic at log time t_ns (publish time publish_ns,
         by default the same)."""
-        topic = self._topics[name]
+        self.write_channel(self._topics[name]['channel'], t_ns, data, sequence, publish_ns)
+
+    def write_channel(self, channel, t_ns, data, sequence=0, publish_ns=None):
+        """write() by the channel id add_topic or copy_channel made."""
+        entry = self._channels[channel]
         with self._io():
-            self._mcap.add_message(topic['channel'], t_ns, data,
+            self._mcap.add_message(channel, t_ns, data,
                                    t_ns if publish_ns is None else publish_ns, sequence)
-        topic['count'] += 1
+        entry['count'] += 1
         self._first = t_ns if self._first is None else min(self._first, t_ns)
         self._last = t_ns if self._last is None else max(self._last, t_ns)
 
@@ -243,6 +255,12 @@ class BagWriter:
         self._first = first if self._first is None else min(self._first, first)
         self._last = last if self._last is None else max(self._last, last)
 
+    def add_attachment(self, record):
+        """An mcap Attachment record as another file holds it (log repair)."""
+        with self._io():
+            self._mcap.add_attachment(record.log_time, record.create_time, record.name,
+                                      record.media_type, record.data)
+
     def add_metadata(self, name, values):
         """An MCAP metadata record (name, {str: str}) at this point of the file."""
         with self._io():
@@ -260,6 +278,12 @@ class BagWriter:
         names the file it hit: the .mcap may be complete when only metadata.yaml failed."""
         if self._file.closed:
             return
+        try:
+            self._finish(metadata_yaml)
+        finally:
+            self._unlock()
+
+    def _finish(self, metadata_yaml):
         info = self._bag_metadata()
         with self._io():
             self._add_rosbag2_record(info)
@@ -280,6 +304,11 @@ class BagWriter:
         """Stop writing and close the file as it is (the caller removes it)."""
         if not self._file.closed:
             self._file.close()
+        self._unlock()
+
+    def _unlock(self):
+        lock.release(self._lock)
+        self._lock = None
 
     def bag_info(self):
         """The BagMetadata fields of what was written (metadata.yaml's content)."""
@@ -305,6 +334,7 @@ class BagWriter:
                 self._file.close()
             except OSError:
                 pass  # its buffer cannot be written either; the fd is closed all the same
+            self._unlock()  # the log is finished as it is: a repair may take it
             raise LogWriteError(self.failed) from None
 
     def __enter__(self):
@@ -317,8 +347,8 @@ class BagWriter:
         """BagMetadata v9 fields in rosbag2's order (rosbag2_storage/yaml.hpp encode)."""
         start = _NEVER_NS if placeholder else (self._first or 0)
         duration = 0 if placeholder else (self._last or 0) - start
-        count = sum(t['count'] for t in self._topics.values())
-        topics = {} if placeholder else self._topics
+        count = sum(t['count'] for t in self._channels.values())
+        topics = [] if placeholder else self._channels.values()
         return {
             'version': 9,
             'storage_identifier': 'mcap',
@@ -326,12 +356,12 @@ class BagWriter:
             'starting_time': {'nanoseconds_since_epoch': start},
             'message_count': count,
             'topics_with_message_count': [
-                {'topic_metadata': {'name': name, 'type': t['type'],
+                {'topic_metadata': {'name': t['name'], 'type': t['type'],
                                     'serialization_format': t['encoding'],
                                     'offered_qos_profiles': t['qos'],
                                     'type_description_hash': t['hash']},
                  'message_count': t['count']}
-                for name, t in topics.items()],
+                for t in topics],
             'compression_format': '',
             'compression_mode': '',
             'relative_file_paths': [self.file_name],

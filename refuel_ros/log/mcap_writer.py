@@ -17,8 +17,8 @@ import zstandard
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
 from mcap.records import (
-    Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex, Schema,
-    Statistics, SummaryOffset)
+    Attachment, AttachmentIndex, Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata,
+    MetadataIndex, Schema, Statistics, SummaryOffset)
 from mcap.writer import MCAP0_MAGIC
 
 _MESSAGE_HEAD = struct.Struct('<BQHIQQ')  # opcode, length, channel, sequence, log, publish
@@ -36,6 +36,7 @@ class McapWriter:
         self._channels = OrderedDict()
         self._chunk_indexes = []
         self._metadata_indexes = []
+        self._attachment_indexes = []
         self._counts = {}  # channel -> messages, in order of each channel's first message
         self._count = 0
         self._start = 0
@@ -100,6 +101,16 @@ class McapWriter:
         length = self._write_record(Metadata(name=name, metadata=values))
         self._metadata_indexes.append(MetadataIndex(offset=offset, length=length, name=name))
 
+    def add_attachment(self, log_time, create_time, name, media_type, data):
+        """An attachment record, outside any chunk, indexed in the summary (the library's
+        add_attachment: log repair copies a foreign file's attachments)."""
+        offset = self._stream.tell()
+        length = self._write_record(Attachment(create_time=create_time, log_time=log_time,
+                                               name=name, media_type=media_type, data=data))
+        self._attachment_indexes.append(AttachmentIndex(
+            offset=offset, length=length, create_time=create_time, log_time=log_time,
+            data_size=len(data), name=name, media_type=media_type))
+
     def flush(self):
         """Close the open chunk (if it holds a message) and push everything to the OS."""
         self._finalize_chunk()
@@ -123,7 +134,7 @@ class McapWriter:
         group(Opcode.CHANNEL, self._channels.values())
         group(Opcode.STATISTICS, [self._statistics()])
         group(Opcode.CHUNK_INDEX, self._chunk_indexes)
-        group(Opcode.ATTACHMENT_INDEX, [])
+        group(Opcode.ATTACHMENT_INDEX, self._attachment_indexes)
         group(Opcode.METADATA_INDEX, self._metadata_indexes)
         offset_start = summary_start + summary.count
         for offset in offsets:
@@ -205,7 +216,7 @@ class McapWriter:
     def _statistics(self):
         return Statistics(
             message_count=self._count, schema_count=len(self._schemas),
-            channel_count=len(self._channels), attachment_count=0,
+            channel_count=len(self._channels), attachment_count=len(self._attachment_indexes),
             metadata_count=self._metadata_count, chunk_count=self._chunk_count,
             message_start_time=self._start, message_end_time=self._end,
             channel_message_counts=dict(self._counts))

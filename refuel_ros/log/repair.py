@@ -14,6 +14,10 @@ when that name is taken: a name is never reused). Until the swap, a failure (a f
 crash, Ctrl-C) leaves every file as it was. A repair run again reads the old file and every
 kept copy and rebuilds from the one that holds the most messages. A log whose .mcap is
 complete is left alone; if only its metadata.yaml is missing or damaged, that is written again.
+Every channel (two of one topic stay two), attachment and metadata record is copied.
+
+The repair holds the log directory's lock (log/lock.py), as a recorder does while it writes:
+a second repair, or a repair of a log still being recorded, changes nothing and says why.
 
 Memory is bounded by one chunk (log/stream.py) whatever the log's length: the file is read
 twice, once to count what is readable and once to copy it.
@@ -24,9 +28,10 @@ import stat
 from dataclasses import dataclass
 from pathlib import Path
 
-from mcap.records import Channel, Message, Metadata, Schema
+from mcap.records import Attachment, Channel, Message, Metadata, Schema
 
 from ..errors import LogWriteError, RefuelError
+from . import lock
 from .bag import (ROSBAG2_RECORD, RUN_METADATA, BagReader, BagWriter, load_yaml,
                   write_metadata_yaml)
 from .stream import DamagedLog, OverLimit, records
@@ -53,6 +58,7 @@ class _Scan:
     path: Path
     messages: int = 0
     channels: int = 0
+    attachments: int = 0
     complete: bool = False
     stop: str = ''
     limited: bool = False  # stopped at this reader's bound, not at damage
@@ -64,11 +70,20 @@ def repair(log):
     a file was expected) is one RefuelError: every copy is still there, under its name."""
     log = Path(log)
     try:
+        held = lock.hold(log) if log.is_dir() else None
+    except lock.Busy:
+        raise RefuelError(f'{log}: another process is writing this log (a recorder, or a '
+                          'repair); nothing was changed') from None
+    except OSError as exc:
+        raise RefuelError(f'{log}: {exc.strerror or exc}; nothing was changed') from None
+    try:
         return _repair(log)
     except OSError as exc:
         where = exc.filename or log
         raise RefuelError(f'{where}: {exc.strerror or exc}; the repair stopped and every copy '
                           'of the log is still there') from None
+    finally:
+        lock.release(held)
 
 
 def _repair(log):
@@ -94,7 +109,7 @@ def _repair(log):
     temp = log / f'.{target.name}{_TEMP}{os.getpid()}.tmp'
     try:
         writer = _rewrite(best.path, best.messages, log, target.name, temp)
-        _verify(temp, best.messages)
+        _verify(temp, best)
     except BaseException:  # a full disk, a bad file, Ctrl-C: the copies stay as they were
         temp.unlink(missing_ok=True)
         raise
@@ -128,6 +143,10 @@ def _target(log):
                           'the .mcap file)')
     names = sorted(p.name for p in log.iterdir())  # not glob: a name may hold [ or *
     files = [n for n in names if n.endswith('.mcap') and not n.startswith('.')]
+    for name in files:
+        if (log / name).is_dir():
+            raise RefuelError(f'{log / name}: a directory, not an MCAP file; nothing was '
+                              'changed')
     if files:
         return log / files[0]
     kept = [n for n in names if f'.mcap{BROKEN}' in n and not n.startswith('.')]
@@ -177,6 +196,8 @@ def _scan(path):
                         raise DamagedLog(f'a message on channel {record.channel_id}, '
                                          'which was never defined')
                     found.messages += 1
+                elif isinstance(record, Attachment):
+                    found.attachments += 1
             found.complete = True
         except OverLimit as exc:
             found.stop, found.limited = str(exc), True
@@ -219,27 +240,32 @@ def _rewrite(source, messages, log, name, temp):
 
 
 def _copy(writer, stream):
-    schemas, topics = {}, {}
+    schemas, channels = {}, {}  # by id in the old file; channels: old id -> new id
     for record in stream:
         if isinstance(record, Schema):
             schemas[record.id] = record
-        elif isinstance(record, Channel):
-            writer.copy_channel(record, schemas.get(record.schema_id))
-            topics[record.id] = record.topic
+        elif isinstance(record, Channel) and record.id not in channels:
+            channels[record.id] = writer.copy_channel(record, schemas.get(record.schema_id))
         elif isinstance(record, Message):
-            writer.write(topics[record.channel_id], record.log_time, record.data,
-                         record.sequence, publish_ns=record.publish_time)
+            writer.write_channel(channels[record.channel_id], record.log_time, record.data,
+                                 record.sequence, publish_ns=record.publish_time)
+        elif isinstance(record, Attachment):
+            writer.add_attachment(record)
         elif isinstance(record, Metadata) and record.name not in _WRITTEN_BY_WRITER:
             writer.add_metadata(record.name, dict(record.metadata))  # resets, ...
 
 
-def _verify(temp, messages):
+def _verify(temp, source):
     """Read the new file back whole before it replaces anything."""
     found = _scan(temp)
-    if not found.complete or found.messages != messages:
-        raise LogWriteError(f'{temp}: the rebuilt file reads back with {found.messages} of '
-                            f'{messages} messages ({found.stop or "incomplete"}); nothing '
-                            'was changed')
+    if not found.complete or (found.messages, found.channels, found.attachments) != (
+            source.messages, source.channels, source.attachments):
+        raise LogWriteError(
+            f'{temp}: the rebuilt file reads back with {found.messages} messages, '
+            f'{found.channels} channels and {found.attachments} attachments, not '
+            f'{source.messages}, {source.channels} and {source.attachments} '
+            f'({found.stop or "incomplete" if not found.complete else "a copy that differs"}); '
+            'nothing was changed')
 
 
 def _swap(temp, target):
