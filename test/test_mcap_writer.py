@@ -121,3 +121,48 @@ def test_same_file_as_the_mcap_library_byte_for_byte(seed, chunk_size, blocks):
 def test_an_empty_file_matches_too():
     calls = [('start',), ('schema', 'a/msg/A', b'x'), ('channel', '/a', 1, {}), ('finish',)]
     assert _ours(calls, 1 << 20, True) == _library(calls, 1 << 20)
+
+
+def test_a_chunk_group_keeps_its_messages_apart_and_readers_merge_them_by_time():
+    """Group 1's messages lie in chunks of their own (an indexed reader asking for other
+    topics never inflates them); the mcap library's indexed reader gives every message in
+    log-time order all the same, and a reader that streams the file meets each Channel and
+    Schema record before the messages of its chunk."""
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+    out = io.BytesIO()
+    w = McapWriter(out, chunk_size=2000)
+    w.start(profile='ros2', library='refuel_ros')
+    shared = w.register_schema('a/msg/A', 'ros2msg', b'int32 x\n')
+    state = w.register_channel('/state', 'cdr', shared, {})
+    picture = w.register_channel('/picture', 'cdr', shared, {}, group=1)
+    sent = []
+    rng = random.Random(7)
+    for step in range(500):
+        t = 1000 * step
+        sent.append(('/state', t, rng.randbytes(16)))
+        w.add_message(state, t, sent[-1][2], t, 0)
+        if step % 3 == 0:
+            sent.append(('/picture', t, rng.randbytes(300)))
+            w.add_message(picture, t, sent[-1][2], t, 0)
+        if step == 250:
+            w.flush()
+    w.finish()
+    reader = make_reader(io.BytesIO(out.getvalue()))
+    summary = reader.get_summary()
+    groups = [set(ci.message_index_offsets) for ci in summary.chunk_indexes]
+    assert {state} in groups and {picture} in groups and all(len(g) == 1 for g in groups)
+    got = [(c.topic, m.log_time, m.data) for _, c, m in reader.iter_messages()]
+    assert [g[1] for g in got] == sorted(g[1] for g in got)
+    assert sorted(got) == sorted(sent)
+    assert [(c.topic, m.log_time, m.data) for _, c, m in reader.iter_messages(
+        topics=['/state'])] == [s for s in sent if s[0] == '/state']
+    known_channels, known_schemas = set(), set()
+    for record in StreamReader(io.BytesIO(out.getvalue())).records:
+        if isinstance(record, Schema):
+            known_schemas.add(record.id)
+        elif isinstance(record, Channel):
+            assert record.schema_id in known_schemas
+            known_channels.add(record.id)
+        elif isinstance(record, Message):
+            assert record.channel_id in known_channels
