@@ -8,10 +8,20 @@ viewers render in float32, where shapes 7e6 m from the origin jitter by metres.
 
 Namespaces (one marker id each unless said): ``bodies`` (each dry structure as its shape,
 semi-transparent, turned by its ``orientation``), ``panels`` (each panel as a flat plate),
-``tanks`` (a sphere per tank, red empty -> green full, scaled by fill),
-``com``, ``transfer_line`` (its waypoints, donor to receiver, cyan while flowing), ``omega``,
-``angular_momentum``, ``torque_total`` (arrows of fixed length from the COM: directions; the
-magnitudes are in ``legend``, a text marker above the stack).
+``tanks`` (a translucent sphere per tank, red empty -> green full, scaled by fill),
+``tank_labels`` (each tank's name and fill, outside the stack toward the tank and above it, a
+line leading to it: ``tank_leaders``), ``com`` (an opaque sphere, visible through the
+tanks), ``transfer_line`` (its waypoints, donor to receiver, cyan while flowing), ``omega``,
+``angular_momentum``, ``torque_total`` (arrows from the COM), ``legend`` (a text marker per
+line, below the stack: time, the arrows' magnitudes, the flow; one marker of several lines
+had its lines overdraw each other in Lichtblick).
+
+Arrow lengths show magnitude on a log scale: ``cap · extent · (log10(|v| / ref) + 3) / 4``,
+clipped to [0, cap · extent], where ref is |ω| at the first sample for ω, ref_ω · tr(I)/3 for H
+and ref_H · ref_ω (the torque that turns H by a radian in 1/|ω| s) for τ; so a length reads
+from 10⁻³ to 10 times its reference and a tenfold change is a quarter of its cap. ω, H and τ
+differ in width and cap (H the widest and translucent, ω the thinnest and longest), so when
+they are parallel each is still seen: the thin arrow inside the wide one, and past its tip.
 """
 import math
 
@@ -25,9 +35,13 @@ MARKERS = 'refuel/markers'
 MARKERS_TYPE = 'visualization_msgs/msg/MarkerArray'
 FRAME = 'eci'
 # visualization_msgs/Marker constants
-ARROW, CUBE, SPHERE, CYLINDER, LINE_STRIP, TEXT = 0, 1, 2, 3, 4, 9
+ARROW, CUBE, SPHERE, CYLINDER, LINE_STRIP, LINE_LIST, TEXT = 0, 1, 2, 3, 4, 5, 9
+# name, colour, label; shaft diameter and longest length (of the extent), opacity
 ARROWS = (('omega', (1.0, 0.2, 0.2), 'w'), ('angular_momentum', (0.2, 1.0, 0.2), 'H'),
           ('torque_total', (0.3, 0.5, 1.0), 'tau'))
+_ARROW_LOOK = {'omega': (0.02, 1.0, 1.0), 'angular_momentum': (0.08, 0.7, 0.35),
+               'torque_total': (0.045, 0.85, 0.8)}
+DECADES = 4.0  # decades of magnitude an arrow's length spans (from 1e-3 to 10 times its ref)
 _BODY_COLOURS = ((0.75, 0.75, 0.8), (0.85, 0.7, 0.45), (0.6, 0.75, 0.9), (0.8, 0.6, 0.8))
 # the cylinder marker's axis is its z; a shape's axis 0/1 is x/y: turn z onto it
 _TO_AXIS = {0: (math.sqrt(0.5), 0.0, math.sqrt(0.5), 0.0),
@@ -35,6 +49,10 @@ _TO_AXIS = {0: (math.sqrt(0.5), 0.0, math.sqrt(0.5), 0.0),
 
 
 LEGEND_WIDTH = 46  # characters per legend line: a fixed-size message (log/batch.py)
+LEGEND_LINES = 5
+LABEL_WIDTH = 22  # characters of a tank's label (its name, cut, and its fill)
+TEXT_HEIGHT = 0.1  # of the extent: the layout's camera distance follows the extent too
+LABEL_RADIUS = 1.15  # of the extent: tank labels sit outside everything drawn
 
 
 class MarkerBuilder:
@@ -49,7 +67,7 @@ class MarkerBuilder:
         tr = scenario.transfer
         self.donor = scenario.tank_index(tr.source)
         self.receiver = scenario.tank_index(tr.target)
-        self.extent = _extent(scenario)
+        self.extent = extent(scenario)
         self.path = transfer_path(scenario)  # the line's waypoints, donor to receiver
         e = self.extent
         self.panels = [(p, _panel_quat(p)) for b in scenario.bodies for p in b.panels]
@@ -57,30 +75,30 @@ class MarkerBuilder:
             [self._body(i, b) for i, b in enumerate(scenario.bodies)]
             + [self._marker('panels', i, CUBE, scale=p.size + (0.01 * e,),
                             rgba=(0.15, 0.2, 0.6, 0.9)) for i, (p, _) in enumerate(self.panels)]
-            + [self._marker('tanks', i, SPHERE, rgba=(0.5, 0.5, 0.1, 0.9))
+            + [self._marker('tanks', i, SPHERE, rgba=(0.5, 0.5, 0.1, 0.5))
                for i in range(len(scenario.tanks))]
-            + [self._marker('com', 0, SPHERE, scale=(0.05 * e,) * 3, rgba=(1.0, 0.9, 0.1, 1.0)),
+            + [self._marker('tank_labels', i, TEXT, scale=(0.0, 0.0, 0.85 * TEXT_HEIGHT * e),
+                            rgba=(1.0, 1.0, 0.85, 1.0)) for i in range(len(scenario.tanks))]
+            + [self._marker('tank_leaders', 0, LINE_LIST, scale=(0.008 * e, 0.0, 0.0),
+                            rgba=(0.3, 0.3, 0.3, 0.8), points=2 * len(scenario.tanks))]
+            + [self._marker('com', 0, SPHERE, scale=(0.07 * e,) * 3, rgba=(1.0, 0.9, 0.1, 1.0)),
                self._marker('transfer_line', 0, LINE_STRIP, scale=(0.02 * e, 0.0, 0.0),
                             points=len(self.path))]
-            + [self._marker(name, 0, ARROW, scale=(0.03 * e, 0.06 * e, 0.075 * e),
-                            rgba=colour + (1.0,), points=2) for name, colour, _ in ARROWS]
-            + [self._marker('legend', 0, TEXT, scale=(0.0, 0.0, 0.08 * e),
-                            rgba=(1.0, 1.0, 1.0, 1.0))]))
-        legend = self.array.markers[-1]
-        legend.pose.position.z = 0.9 * e
-        legend.text = '\n'.join([' ' * LEGEND_WIDTH] * 6)
+            + [self._arrow(name, colour) for name, colour, _ in ARROWS]
+            + [self._marker('legend', line, TEXT, scale=(0.0, 0.0, TEXT_HEIGHT * e),
+                            rgba=(1.0, 1.0, 1.0, 1.0)) for line in range(LEGEND_LINES)]))
+        for i, tank in enumerate(scenario.tanks):
+            self.array.markers[self._label(i)].text = ' ' * LABEL_WIDTH
+        for line, legend in enumerate(self.array.markers[-LEGEND_LINES:]):
+            legend.pose.position.z = -(1.2 + 1.4 * TEXT_HEIGHT * line) * e  # below the stack
+            legend.text = ' ' * LEGEND_WIDTH
+        self._refs = None  # the arrows' reference magnitudes, from the first sample
         self._targets = None  # path -> (object, attribute), resolved on first use
 
     def markers(self, sample):
         from .dynamics.output import Trajectory
-        columns = self.columns(Trajectory.from_samples([sample]))
-        if self._targets is None:
-            self._targets = {path: _target(self.array, path) for path in columns}
-        for path, values in columns.items():
-            obj, attr = self._targets[path]
-            value = values[0]
-            setattr(obj, attr, value.decode() if isinstance(value, bytes) else
-                    int(value) if attr in ('sec', 'nanosec') else float(value))
+        self._targets = refill(self.array, self.columns(Trajectory.from_samples([sample])),
+                               self._targets)
         return self.array
 
     def columns(self, tr):
@@ -114,14 +132,24 @@ class MarkerBuilder:
             out.update(_orientation(k, _multiply(tr.quaternion.T, q_panel)))
             k += 1
         tanks = [place(tank.position) for tank in self.scenario.tanks]
+        sizes = []
         for i, tank in enumerate(self.scenario.tanks):
             fill = np.clip(tr.fuel[:, i] / tank.capacity, 0.0, 1.0)
-            full = 2 * tank.radius if tank.model == 'sphere' else 0.25 * self.extent
-            size = full * (0.3 + 0.7 * np.cbrt(fill))  # volume ~ fill, never invisible
+            size = self._tank_size(tank) * (0.3 + 0.7 * np.cbrt(fill))  # volume ~ fill
+            sizes.append(size)
             out.update(xyz_fields(f'markers[{k}].pose.position', tanks[i]))
             out.update({f'markers[{k}].scale.{a}': size for a in 'xyz'})
             out[f'markers[{k}].color.r'], out[f'markers[{k}].color.g'] = 1.0 - fill, fill
             k += 1
+        labels = [self._label_at(i, tank) for i, tank in enumerate(tanks)]
+        for i, tank in enumerate(self.scenario.tanks):  # outside the stack, not inside it
+            out.update(xyz_fields(f'markers[{k}].pose.position', labels[i]))
+            out[f'markers[{k}].text'] = _labels(tank.name, tr.fuel[:, i], tank.capacity)
+            k += 1
+        for i in range(len(tanks)):  # a line from each tank to its label
+            out.update(xyz_fields(f'markers[{k}].points[{2 * i}]', tanks[i]))
+            out.update(xyz_fields(f'markers[{k}].points[{2 * i + 1}]', labels[i]))
+        k += 1
         k += 1  # the COM stays at the origin
         flowing = tr.flow_rate != 0.0
         for a, on, off in (('r', 0.1, 0.5), ('g', 0.9, 0.5), ('b', 0.9, 0.5), ('a', 1.0, 0.6)):
@@ -131,32 +159,58 @@ class MarkerBuilder:
         k += 1
         vectors = {'omega': eci(tr.omega), 'angular_momentum': tr.angular_momentum,
                    'torque_total': eci(tr.torques['total'])}
+        if self._refs is None:
+            self._refs = _references(tr)
         for name, _, _ in ARROWS:
+            cap = _ARROW_LOOK[name][1] * self.extent
             out.update(xyz_fields(f'markers[{k}].points[1]',
-                                  _scaled(vectors[name], 0.75 * self.extent)))
+                                  _log_length(vectors[name], self._refs[name], cap)))
             k += 1
-        out[f'markers[{k}].text'] = self._legend(tr, vectors)
+        for line, texts in enumerate(self._legend(tr, vectors)):
+            out[f'markers[{k + line}].text'] = texts
         return out
 
     # ----------------------------------------------------------------------------- markers
 
     def _legend(self, tr, vectors):
-        """Fixed-width lines (LEGEND_WIDTH each) as bytes, one text per sample; formatted a
-        column at a time from plain lists (numpy scalars format slowly)."""
+        """LEGEND_LINES arrays of fixed-width ASCII lines (LEGEND_WIDTH bytes), one per
+        sample; formatted a column at a time from plain lists (numpy scalars format slowly)."""
         units = {'omega': 'rad/s', 'angular_momentum': 'N m s', 'torque_total': 'N m'}
+        words = {'omega': 'omega', 'angular_momentum': 'momentum', 'torque_total': 'torque'}
         columns = [[f't = {v:.1f} s' for v in tr.t.tolist()]]
         for (name, _, label), colour in zip(ARROWS, ('red', 'green', 'blue')):
             norm = np.sqrt(np.sum(vectors[name] * vectors[name], axis=1)).tolist()
-            columns.append([f'{label} {name} ({colour}): {v:.4g} {units[name]}' for v in norm])
-        fills = [(100.0 * tr.fuel[:, j] / tank.capacity).tolist()
-                 for j, tank in enumerate(self.scenario.tanks) if tank.capacity > 0]
-        columns.append(['fill %: ' + ' '.join(f'{v:.1f}' for v in row) for row in zip(*fills)])
+            columns.append([f'{words[name]} {label} ({colour}): {v:.4g} {units[name]}'
+                            for v in norm])
         columns.append([f'flow {f:.4g} kg/s, moved {m:.3f} kg'
                         for f, m in zip(tr.flow_rate.tolist(), tr.transferred.tolist())])
         width = LEGEND_WIDTH
-        texts = ['\n'.join(line[:width].ljust(width) for line in lines)
-                 for lines in zip(*columns)]
-        return np.array([text.encode() for text in texts], dtype=f'S{(width + 1) * 6 - 1}')
+        return [np.array([line[:width].ljust(width).encode() for line in column],
+                         dtype=f'S{width}') for column in columns]
+
+    def _label(self, i):
+        """Index in the array of tank i's label (after the bodies, panels and tanks)."""
+        return len(self.scenario.bodies) + len(self.panels) + len(self.scenario.tanks) + i
+
+    def _label_at(self, i, at):
+        """Where tank i's label goes: from the COM toward the tank (eci axes, (N, 3) at),
+        turned into the upper half (the legend is below), out to LABEL_RADIUS extents; tank i
+        an eighth of an extent higher than tank i - 1 (two tanks in one direction, an RCS
+        tank inside the donor, keep apart)."""
+        e = self.extent
+        up = np.array([0.0, 0.0, 1.0])
+        lifted = np.column_stack([at[:, 0], at[:, 1], np.abs(at[:, 2]) + 0.5 * e])
+        n = np.sqrt(np.sum(lifted * lifted, axis=1))[:, None]
+        return LABEL_RADIUS * e * lifted / n + (0.125 * e * i) * up
+
+    def _tank_size(self, tank):
+        return 2 * tank.radius if tank.model == 'sphere' else 0.25 * self.extent
+
+    def _arrow(self, name, colour):
+        width, _, alpha = _ARROW_LOOK[name]
+        e = self.extent
+        return self._marker(name, 0, ARROW, scale=(width * e, 2 * width * e, 2.5 * width * e),
+                            rgba=colour + (alpha,), points=2)
 
     def _body(self, i, body):
         shape = body.shape
@@ -208,6 +262,18 @@ def _panel_quat(panel):
     return matrix_to_quat(np.column_stack([u, np.cross(n, u), n]))
 
 
+def refill(root, columns, targets=None):
+    """Set each field path of columns in the message root to its first value; returns the
+    {path: (object, attribute)} map, resolved once and given back on later calls."""
+    targets = targets or {path: _target(root, path) for path in columns}
+    for path, values in columns.items():
+        obj, attr = targets[path]
+        value = values[0]
+        setattr(obj, attr, value.decode() if isinstance(value, bytes) else
+                int(value) if attr in ('sec', 'nanosec') else float(value))
+    return targets
+
+
 def _target(root, path):
     """(object, attribute) that a field path such as 'markers[3].pose.position.x' names."""
     obj = root
@@ -220,7 +286,7 @@ def _target(root, path):
     return obj, parts[-1]
 
 
-def _extent(scenario):
+def extent(scenario):
     """Largest distance of a body's surface from the stack origin, m (a size for markers)."""
     far = 0.5
     for body in scenario.bodies:
@@ -231,11 +297,31 @@ def _extent(scenario):
     return far
 
 
-def _scaled(v, length):
-    """(N, 3) vectors at the given length (zero where zero or not finite)."""
+def _references(tr):
+    """The arrows' reference magnitudes from a trajectory's first sample (module text)."""
+    omega = float(np.linalg.norm(tr.omega[0]))
+    omega = omega if math.isfinite(omega) and omega > 1e-3 else 1e-3
+    spin = float(np.trace(np.asarray(tr.inertia[0]).reshape(3, 3))) / 3.0
+    h = omega * spin if math.isfinite(spin) and spin > 0.0 else omega
+    return {'omega': omega, 'angular_momentum': h, 'torque_total': h * omega}
+
+
+def _log_length(v, ref, cap):
+    """(N, 3) vectors along v with length cap · clip((log10(|v|/ref) + 3) / DECADES, 0, 1):
+    zero where v is zero or not finite."""
     n = np.sqrt(np.sum(v * v, axis=1))
     ok = (n > 0.0) & np.isfinite(n)
-    return np.where(ok[:, None], v * (length / np.where(ok, n, 1.0))[:, None], 0.0)
+    with np.errstate(divide='ignore'):
+        share = np.clip((np.log10(np.where(ok, n, ref) / ref) + 3.0) / DECADES, 0.0, 1.0)
+    return np.where(ok[:, None], v * (cap * share / np.where(ok, n, 1.0))[:, None], 0.0)
+
+
+def _labels(name, fuel, capacity):
+    """A tank's label per sample, fixed width: its name (cut to fit) and fill in %."""
+    fill = (100.0 * fuel / capacity).tolist() if capacity > 0 else [0.0] * len(fuel)
+    head = name[:LABEL_WIDTH - 8]
+    return np.array([f'{head} {v:5.1f} %'.ljust(LABEL_WIDTH).encode() for v in fill],
+                    dtype=f'S{LABEL_WIDTH}')
 
 
 def _multiply(a, b):

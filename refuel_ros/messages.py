@@ -33,6 +33,19 @@ CONTROL_TORQUE = 'refuel/control_torque'
 DIAGNOSTICS = '/diagnostics'
 DIAGNOSTICS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
 OK, WARN = 0, 1  # diagnostic_msgs/DiagnosticStatus levels
+PLANNED_STOPS = ('amount transferred', 'amount returned')  # the transfer did what it was for
+
+
+def flow_status(reason):
+    """(level, message) of /diagnostics for a flow stop reason (None: flowing or never
+    started): a planned finish (the amount reached, whatever else was reached with it) is OK;
+    a transfer cut short (donor empty, receiver full before the amount) is a WARN."""
+    if reason is None:
+        return OK, 'running'
+    if any(part in PLANNED_STOPS for part in reason.split(' and ')):
+        return OK, f'transfer done: {reason}'
+    return WARN, f'flow stopped: {reason}'
+
 
 TYPES = {
     ATTITUDE: 'geometry_msgs/msg/QuaternionStamped',
@@ -112,6 +125,7 @@ class MessageBuilder:
                                            quaternion=self._quaternion((1.0, 0.0, 0.0, 0.0)))
         self.omega = self._stamped_vector('stack')
         self.euler = self._stamped_vector('eci')
+        self.unwrap = Unwrap()  # refuel/euler_321 continuous across the samples given
         self.inertia = t['geometry_msgs/msg/InertiaStamped'](
             header=self._header('stack'), inertia=t['geometry_msgs/msg/Inertia'](
                 m=0.0, com=self._vector(), ixx=0.0, ixy=0.0, ixz=0.0, iyy=0.0, iyz=0.0,
@@ -257,7 +271,7 @@ class MessageBuilder:
         quat.w, quat.x, quat.y, quat.z = q
         _set(self.omega.vector, sample.omega)
         self.euler.header.frame_id = sample.euler_frame
-        _set(self.euler.vector, sample.euler_321)
+        _set(self.euler.vector, self.unwrap.block(sample.euler_321)[0].tolist())
         self._fill_inertia(sample)
         self.transfer.data = np.array(
             [sample.fuel[self.donor], sample.fuel[self.receiver], sample.flow_rate,
@@ -304,11 +318,41 @@ def stamps_ns(t):
     return np.rint(np.asarray(t, dtype=float) * 1e9).astype(np.int64)
 
 
-def message_columns(tr, donor, receiver):
+class Unwrap:
+    """refuel/euler_321 continuous: each angle moves from the one before by less than π
+    (the 2π multiple nearest the last value is added), so a tumble reads as lines whose
+    slope is the rate, not a comb of ±π wraps; the angles still give the same rotation.
+    Whole turns are counted as integers and added once, v = w + 2π·n, so one sample at a
+    time (live) and a block at a time (offline) give the same bits."""
+
+    def __init__(self):
+        self.restart()
+
+    def restart(self):
+        """A new run (refuel/reset): continue from the first angles as they are."""
+        self._last = None  # (3,) wrapped angles of the sample before
+        self._turns = np.zeros(3)
+
+    def block(self, wrapped):
+        """(N, 3) wrapped angles -> continuous ones, after the samples seen before."""
+        w = np.asarray(wrapped, dtype=float).reshape(-1, 3)
+        if len(w) == 0:
+            return w
+        before = w[:1] if self._last is None else self._last[None, :]
+        steps = np.rint((np.vstack([before, w[:-1]]) - w) / (2.0 * np.pi))
+        steps[~np.isfinite(steps)] = 0.0  # a NaN angle starts no turn
+        turns = self._turns + np.cumsum(steps, axis=0)
+        self._last, self._turns = w[-1].copy(), turns[-1].copy()
+        return w + (2.0 * np.pi) * turns
+
+
+def message_columns(tr, donor, receiver, unwrap=None):
     """MessageBuilder.messages for every sample of a Trajectory at once: [(topic, {field
     path: (N,) values})] in publishing order, /clock first; the fields not listed keep the
     values of MessageBuilder's messages (frame ids, layout, zero covariances). Used by the
-    offline writer (log/batch.py); test_batch_encoding.py checks it gives the same bytes."""
+    offline writer (log/batch.py); test_batch_encoding.py checks it gives the same bytes.
+    unwrap: the Unwrap of the samples before (a trajectory written a block at a time)."""
+    unwrap = unwrap or Unwrap()
     ns = stamps_ns(tr.t)
     sec, nanosec = np.divmod(ns, 1_000_000_000)
     stamp = {'header.stamp.sec': sec, 'header.stamp.nanosec': nanosec}
@@ -316,7 +360,7 @@ def message_columns(tr, donor, receiver):
     out = [(CLOCK, {'clock.sec': sec, 'clock.nanosec': nanosec}),
            (ATTITUDE, {**stamp, **_xyzw('quaternion', q)}),
            (ANGULAR_VELOCITY, {**stamp, **xyz_fields('vector', tr.omega)}),
-           (EULER, {**stamp, **xyz_fields('vector', tr.euler_321)}),
+           (EULER, {**stamp, **xyz_fields('vector', unwrap.block(tr.euler_321))}),
            (MASS_PROPERTIES, {**stamp, 'inertia.m': tr.mass, **xyz_fields('inertia.com', tr.com),
                               **{f'inertia.i{name}': tr.inertia[:, r, c] for name, r, c in (
                                   ('xx', 0, 0), ('xy', 0, 1), ('xz', 0, 2), ('yy', 1, 1),

@@ -1,7 +1,9 @@
-"""config/foxglove_layout.json as Foxglove reads it (keys checked against Foxglove Studio's
-open-source code, Lichtblick packages/suite-base: PANEL_TITLE_CONFIG_KEY, PlotConfig,
-DiagnosticSummary/DiagnosticStatusPanel configs, the 3D RendererConfig): every panel's topic
-and field path exists in what sim_node publishes, with the type the panel needs."""
+"""The layouts (refuel_ros/layout.py; config/foxglove_layout*.json) as Foxglove and Lichtblick
+read them (keys checked against Lichtblick's source, packages/suite-base: PANEL_TITLE_CONFIG_KEY
+in util/layout.ts, PlotConfig and PlotLegend, the Tab panel's config, DiagnosticSummary and
+DiagnosticStatusPanel configs, the 3D RendererConfig): every panel's topic and field path
+exists in what sim_node publishes, with the type the panel needs. How they look was checked in
+a real browser (tools/viewer/screenshots.mjs), not here."""
 import json
 import re
 
@@ -14,14 +16,24 @@ from refuel_ros.messages import DIAGNOSTICS, DIAGNOSTICS_TYPE, output_topics
 from refuel_ros.resources import config_path
 
 PUBLISHED = {'/' + t.lstrip('/'): msgtype for t, msgtype in output_topics(
-    ('mass_flow', 'control', 'total') + SOURCES).items()}
-PUBLISHED.update({'/' + MARKERS: MARKERS_TYPE, DIAGNOSTICS: DIAGNOSTICS_TYPE})
-PANEL_TYPES = {'Plot', 'DiagnosticSummary', 'DiagnosticStatusPanel', '3D'}
+    ('mass_flow', 'control', 'total', 'thrusters', 'jet_damping') + SOURCES, wheels=True)
+    .items()}
+PUBLISHED.update({'/' + MARKERS: MARKERS_TYPE, DIAGNOSTICS: DIAGNOSTICS_TYPE,
+                  '/refuel/imu': 'sensor_msgs/msg/Imu',
+                  '/refuel/star_tracker': 'sensor_msgs/msg/Imu'})
+PANEL_TYPES = {'Plot', 'DiagnosticSummary', 'DiagnosticStatusPanel', '3D', 'Tab'}
+FILES = ('foxglove_layout.json', 'foxglove_layout_gnc.json')
 
 
-@pytest.fixture(scope='module')
-def layout():
-    return json.loads(config_path('foxglove_layout.json').read_text())
+@pytest.fixture(scope='module', params=FILES)
+def layout(request):
+    return json.loads(config_path(request.param).read_text())
+
+
+def test_the_installed_layouts_are_the_generated_ones():
+    from refuel_ros.layout import config_layouts
+    for name, text in config_layouts().items():
+        assert config_path(name).read_text() == text, f'config/{name}: regenerate it'
 
 
 def _resolve(msgtype, fields):
@@ -42,11 +54,13 @@ def _resolve(msgtype, fields):
 
 def test_every_plot_path_is_a_published_number(layout):
     plots = [c for pid, c in layout['configById'].items() if pid.startswith('Plot!')]
-    assert len(plots) == 6
+    assert len(plots) >= 8
     for config in plots:
+        assert config['legendDisplay'] == 'left'  # beside the plot, never over a curve
         for path in config['paths']:
+            value = path['value'].removesuffix('.@rad2deg')  # a Lichtblick/Foxglove modifier
             topic, fields = re.match(r'^(/[a-zA-Z0-9_/-]+?)((?:\.[a-z_0-9]+(?:\[\d+\])?)+)$',
-                                     path['value']).groups()
+                                     value).groups()
             assert topic in PUBLISHED, path['value']
             assert _resolve(PUBLISHED[topic], fields) in ('float64', 'float32'), path['value']
             assert path['enabled'] is True  # Foxglove skips a series without it
@@ -56,11 +70,50 @@ def test_every_plot_path_is_a_published_number(layout):
         assert config['xAxisVal'] == 'timestamp'
 
 
-def test_titles_use_the_key_foxglove_reads(layout):
+def test_titles_use_the_keys_both_viewers_read(layout):
     for pid, config in layout['configById'].items():
         assert pid.split('!')[0] in PANEL_TYPES, pid
+        if pid.startswith('Tab!'):
+            continue
         assert 'title' not in config
         assert isinstance(config['foxglovePanelTitle'], str) and config['foxglovePanelTitle']
+        assert config['lichtblickPanelTitle'] == config['foxglovePanelTitle']
+
+
+def test_the_flow_rate_has_its_own_axis_and_euler_angles_read_in_degrees(layout):
+    panels = layout['configById']
+    assert [p['value'] for p in panels['Plot!flow']['paths']] == ['/refuel/transfer.data[2]']
+    assert all('data[2]' not in p['value'] for p in panels['Plot!fuel']['paths'])
+    assert all(p['value'].endswith('.@rad2deg') for p in panels['Plot!euler']['paths'])
+
+
+def test_the_camera_distance_follows_the_stack(tmp_path):
+    from refuel_ros.layout import CAMERA_DISTANCE, layout as build
+    from refuel_ros.markers import extent
+    from refuel_ros.scenario import load_scenario
+    distances = {}
+    for name in ('oe_astro_nextsat', 'trmm_100_arrays', 'centaur_10_slosh'):
+        scenario = load_scenario(name)
+        camera = build(scenario)['configById']['3D!stack']['cameraState']
+        assert camera['distance'] == pytest.approx(CAMERA_DISTANCE * extent(scenario), 1e-3)
+        distances[name] = camera['distance']
+    assert distances['oe_astro_nextsat'] < distances['trmm_100_arrays'] < \
+        distances['centaur_10_slosh']
+
+
+def test_the_gnc_tab_holds_what_the_scenario_has():
+    from refuel_ros.layout import layout as build
+    from refuel_ros.scenario import load_scenario
+    gnc = build(load_scenario('oe_astro_nextsat_gnc'),
+                ['total', 'control', 'thrusters', 'jet_damping'])
+    tabs = [t['title'] for t in gnc['configById']['Tab!main']['tabs']]
+    assert tabs == ['Stack', 'GNC', 'Diagnostics']
+    for pid in ('Plot!wheel_speed', 'Plot!imu', 'Plot!tracker', 'Plot!torque_thrusters',
+                'Plot!torque_jet_damping'):
+        assert pid in gnc['configById']
+    plain = build(load_scenario('trmm_100'), ['total', 'mass_flow'])
+    tabs = [t['title'] for t in plain['configById']['Tab!main']['tabs']]
+    assert tabs == ['Stack', 'Diagnostics']
 
 
 def test_diagnostics_and_3d_panels_point_at_what_sim_node_publishes(layout):
@@ -70,14 +123,18 @@ def test_diagnostics_and_3d_panels_point_at_what_sim_node_publishes(layout):
     three_d = panels['3D!stack']
     assert three_d['topics'] == {'/' + MARKERS: {'visible': True}}  # subscribed only if true
     assert PUBLISHED['/' + MARKERS] == 'visualization_msgs/msg/MarkerArray'
-    assert three_d['followTf'] == FRAME  # the frame every marker is in (no TF needed)
+    assert three_d['followTf'] == FRAME  # the frame every marker is in (and /tf's root)
 
 
 def test_the_mosaic_holds_every_panel_once(layout):
+    panels = layout['configById']
+
     def leaves(node):
-        return [node] if isinstance(node, str) else leaves(node['first']) + leaves(
-            node['second'])
-    assert sorted(leaves(layout['layout'])) == sorted(layout['configById'])
+        if isinstance(node, str):
+            tabs = panels[node]['tabs'] if node.startswith('Tab!') else []
+            return [node] + [leaf for tab in tabs for leaf in leaves(tab['layout'])]
+        return leaves(node['first']) + leaves(node['second'])
+    assert sorted(leaves(layout['layout'])) == sorted(panels)
 
 
 def test_receive_time_starts_at_zero_in_an_offline_log(tmp_path):

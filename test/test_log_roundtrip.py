@@ -31,7 +31,8 @@ def test_log_is_a_rosbag2_directory_with_consistent_metadata(run):
     bag = BagReader(path)
     for entry in meta['topics_with_message_count']:
         name = entry['topic_metadata']['name']
-        expected = 1 if name == '/diagnostics' else len(tr)  # one closing summary
+        # /diagnostics once per sim second (0..60 s), /tf_static once, the rest every sample
+        expected = {'/diagnostics': 61, '/tf_static': 1}.get(name, len(tr))
         assert entry['message_count'] == bag.counts[name] == expected
         assert entry['topic_metadata']['type_description_hash'].startswith('RIHS01_')
     assert meta['duration']['nanoseconds'] == 60_000_000_000
@@ -112,16 +113,66 @@ def test_truncated_log_gives_a_clear_error(tmp_path):
         BagReader(bad)
 
 
-def test_an_offline_log_closes_with_a_diagnostics_summary(tmp_path):
+def test_an_offline_log_reports_diagnostics_every_second_and_a_planned_finish_is_ok(
+        tmp_path):
+    """As sim_node: one status per second of sim time, so a viewer's diagnostics panel (5 s
+    stale timeout) shows the run at any time; the 14.5 kg the scenario asks for reached is
+    OK, not a WARN."""
     from refuel_ros.cli import main
     path = tmp_path / 'full'
     assert main(['simulate', 'oe_astro_nextsat', '--duration', '2000', '--out', str(path)]) == 0
-    (_, t_ns, msg), = BagReader(path).messages(['/diagnostics'])
-    status = msg.status[0]
-    values = {kv.key: kv.value for kv in status.values}
-    assert status.name == 'refuel_ros: refuel simulate' and status.hardware_id == \
-        'oe_astro_nextsat'
-    assert status.level == 1 and 'flow stopped' in status.message  # 14.5 kg moved: stop
+    statuses = [(t_ns, msg.status[0]) for _, t_ns, msg in BagReader(path).messages(
+        ['/diagnostics'])]
+    assert [t for t, _ in statuses] == [k * 1_000_000_000 for k in range(2001)]
+    first, last = statuses[0][1], statuses[-1][1]
+    values = {kv.key: kv.value for kv in last.values}
+    assert last.name == 'refuel_ros: refuel simulate' and last.hardware_id == 'oe_astro_nextsat'
+    assert (first.level, first.message) == (0, 'running')
+    assert (last.level, last.message) == (0, 'transfer done: amount transferred')
     assert values['flow_stop_reason'] == 'amount transferred'
     assert float(values['transferred_kg']) == pytest.approx(14.5)
-    assert t_ns == 2000 * 1_000_000_000  # at the last sample
+    stop = next(t for t, s in statuses if s.message != 'running')  # 14.5 kg at 0.01 kg/s
+    assert stop == 1450 * 1_000_000_000
+
+
+def test_a_transfer_cut_short_is_a_warning(tmp_path):
+    """The donor runs dry before the amount: WARN, naming why."""
+    from refuel_ros.cli import main
+    data = yaml.safe_load(open(load_scenario('oe_astro_nextsat').source))
+    data['transfer']['amount'] = 1000.0  # more than the receiver holds
+    path = tmp_path / 'short.yaml'
+    path.write_text(yaml.safe_dump(data))
+    assert main(['simulate', str(path), '--duration', '3000', '--out',
+                 str(tmp_path / 'log')]) == 0
+    (_, _, msg), = list(BagReader(tmp_path / 'log').messages(['/diagnostics']))[-1:]
+    assert msg.status[0].level == 1 and msg.status[0].message.startswith('flow stopped: ')
+
+
+def test_euler_angles_are_continuous_and_still_the_attitude(tmp_path):
+    """refuel/euler_321 through a spin of several turns: no step of 2π (a comb in a plot),
+    and the angles still give the recorded attitude (rotation built independently)."""
+    data = yaml.safe_load(open(load_scenario('oe_astro_nextsat').source))
+    data['attitude'] = {'frame': 'eci', 'euler_321_deg': [10.0, 20.0, 30.0],
+                        'angular_velocity': [0.003, 0.0, 0.05]}  # 8 turns in 1000 s
+    for key in ('orbit', 'environment'):  # no orbit: the angles are of stack in eci
+        data.pop(key, None)
+    scenario = parse_scenario(yaml.safe_dump(data), source='<euler test>')
+    tr = Simulator(scenario).advance(1000.0, 1.0)
+    write_trajectory(tmp_path / 'spin', tr, scenario)
+    bag = BagReader(tmp_path / 'spin')
+    euler = [m for _, _, m in bag.messages(['/refuel/euler_321'])]
+    assert {m.header.frame_id for m in euler} == {'eci'}
+    angles = np.array([[m.vector.x, m.vector.y, m.vector.z] for m in euler])
+    quats = np.array([[m.quaternion.w, m.quaternion.x, m.quaternion.y, m.quaternion.z]
+                      for _, _, m in bag.messages(['/refuel/attitude'])])
+    assert np.abs(np.diff(angles, axis=0)).max() < 0.5  # rad per 1 s sample: no wraps
+    assert np.ptp(angles[:, 2]) > 6 * np.pi  # yaw ran on through several turns
+    for (roll, pitch, yaw), (w, x, y, z) in zip(angles[::50], quats[::50]):
+        c, s = np.cos, np.sin
+        rz = np.array([[c(yaw), -s(yaw), 0], [s(yaw), c(yaw), 0], [0, 0, 1]])
+        ry = np.array([[c(pitch), 0, s(pitch)], [0, 1, 0], [-s(pitch), 0, c(pitch)]])
+        rx = np.array([[1, 0, 0], [0, c(roll), -s(roll)], [0, s(roll), c(roll)]])
+        r_q = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+        np.testing.assert_allclose(rz @ ry @ rx, r_q, atol=1e-9)

@@ -70,10 +70,10 @@ def test_arrows_point_along_omega_h_and_torque_and_the_legend_gives_their_size()
     tip = _p(markers['angular_momentum'][0].points[1])
     np.testing.assert_allclose(np.cross(tip, h), 0.0, atol=1e-9 * np.linalg.norm(h))
     assert np.dot(tip, h) > 0
-    legend = markers['legend'][0]
-    assert legend.type == TEXT
-    assert f'{np.linalg.norm(sample.omega):.4g} rad/s' in legend.text
-    assert f'{np.linalg.norm(h):.4g} N m s' in legend.text
+    legend = markers['legend']
+    assert {m.type for m in legend} == {TEXT}
+    assert f'(red): {np.linalg.norm(sample.omega):.4g} rad/s' in legend[1].text
+    assert f'(green): {np.linalg.norm(h):.4g} N m s' in legend[2].text
 
 
 def test_tanks_go_from_red_to_green_as_they_fill():
@@ -161,3 +161,43 @@ def test_sim_node_publishes_markers_at_most_markers_hz(harness):
     assert h.node.steps > 10 * len(sent)  # flat out: most steps carry none
     h.spin_until(lambda: len(got) >= 1)
     assert all(m.header.frame_id == 'eci' for m in got[0].markers)
+
+
+def test_arrow_lengths_grow_with_magnitude_and_parallel_arrows_stay_apart():
+    """Lengths are monotonic in |v| (a log scale; 3/4 of the cap at the first sample's
+    magnitude); ω, H and τ differ in width, and H, the widest, is translucent, so the thin
+    arrow inside it shows when they are parallel (a principal-axis spin)."""
+    scenario = load_scenario('centaur_10')  # spins down as the stack fills: |ω| falls
+    tr = Simulator(scenario).advance(1500.0, 50.0)
+    builder = MarkerBuilder(types.message_classes(), scenario)
+    columns = builder.columns(tr)
+    k = [m.ns for m in builder.array.markers].index('omega')
+    tip = np.column_stack([columns[f'markers[{k}].points[1].{a}'] for a in 'xyz'])
+    length = np.linalg.norm(tip, axis=1)
+    speed = np.linalg.norm(tr.omega, axis=1)
+    order = np.argsort(speed)
+    assert np.all(np.diff(length[order]) >= -1e-12) and length.max() > length.min()
+    from refuel_ros.markers import _ARROW_LOOK
+    assert length[0] == pytest.approx(0.75 * _ARROW_LOOK['omega'][1] * builder.extent)
+    arrows = {m.ns: m for m in builder.array.markers if m.type == ARROW}
+    widths = {ns: m.scale.x for ns, m in arrows.items()}
+    assert len(set(widths.values())) == 3
+    widest = max(widths, key=widths.get)
+    assert widest == 'angular_momentum' and arrows[widest].color.a < 0.5
+
+
+def test_each_tank_is_named_outside_the_stack_and_the_com_is_opaque():
+    scenario = load_scenario('oe_astro_nextsat_gnc')  # its RCS tank lies inside the donor
+    sample = Simulator(scenario).sample()
+    builder = MarkerBuilder(types.message_classes(), scenario)
+    markers = _by_ns(builder.markers(sample))
+    labels = markers['tank_labels']
+    assert [m.text.split()[0] for m in labels] == [t.name for t in scenario.tanks]
+    for m, tank in zip(labels, scenario.tanks):
+        fill = 100.0 * tank.fuel / tank.capacity
+        assert f'{fill:5.1f} %' in m.text
+        assert np.linalg.norm(_p(m.pose.position)) >= builder.extent  # outside what is drawn
+    spots = [tuple(np.round(_p(m.pose.position), 6)) for m in labels]
+    assert len(set(spots)) == len(spots)  # two tanks in one direction still apart
+    com = markers['com'][0]
+    assert com.color.a == 1.0 and all(m.color.a < 1.0 for m in markers['tanks'])

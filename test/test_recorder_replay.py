@@ -1,4 +1,5 @@
 """recorder_node and replay_node over real DDS; repair of a recorder killed with SIGKILL."""
+import importlib.util
 import os
 import signal
 import subprocess
@@ -96,11 +97,14 @@ def test_replay_into_recorder_reproduces_messages_and_timing(ros_context, tmp_pa
     replay.destroy_node()
     recorder.destroy_node()
     original, again = BagReader(source), BagReader(copy)
-    for topic in original.topics:
+    for topic, msgtype in original.topics.items():
         a = [d for _, _, d in original.raw_messages([topic])]
         b = [d for _, _, d in again.raw_messages([topic])]
         if topic == '/diagnostics':  # the recorder's own status is on it too
             b = [d for d in b if b'refuel simulate' in d]
+        if importlib.util.find_spec(msgtype.split('/')[0]) is None:
+            assert b == [], topic  # /tf where tf2_msgs is not installed: not replayed
+            continue
         assert a == b, topic
     assert again.counts['/clock'] == original.counts['/clock']
     # Timing, from the replay's own record and the publish times DDS stamped (not from when

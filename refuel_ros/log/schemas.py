@@ -23,6 +23,10 @@ FIELD_TYPE = re.compile(r'(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+')
 PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16',
               'uint16', 'int32', 'uint32', 'int64', 'uint64', 'string'}
 MAX_DEPTH = 50
+# Interface files of types this package writes that the PyPI ROS wheels do not install: the
+# text exactly as the package installs it, used only where it is not installed. tf2_msgs'
+# TFMessage.msg, ros2/geometry2 (unchanged since 2015; test_rosbag2_compat checks its bytes).
+NOT_ON_PYPI = {('tf2_msgs', 'TFMessage'): 'geometry_msgs/TransformStamped[] transforms\n'}
 
 
 def prefixes():
@@ -43,7 +47,7 @@ def _msg_file(package, type_name, search):
         path = Path(prefix) / 'share' / package / 'msg' / f'{type_name}.msg'
         if path.is_file():
             return path.read_bytes().decode('utf-8')
-    return None
+    return NOT_ON_PYPI.get((package, type_name))
 
 
 def dependencies(text, package):

@@ -99,8 +99,12 @@ class ReplayNode(Node):
             if topic in bag.foreign:  # no ROS 2 type to publish it as (json, unknown, none)
                 skipped.append(f'{topic} ({bag.foreign[topic]})')
                 continue
-            pubs[topic] = self.create_publisher(types[msgtype], remap.get(topic, topic),
-                                                _qos(bag, topic))
+            try:
+                cls = types[msgtype]
+            except ImportError:  # tf2_msgs on the PyPI wheels: a type this install lacks
+                skipped.append(f'{topic} ({msgtype.split("/")[0]} is not installed)')
+                continue
+            pubs[topic] = self.create_publisher(cls, remap.get(topic, topic), _qos(bag, topic))
         if skipped:
             self.get_logger().warning(fold('not replayed: ' + ', '.join(skipped), 400))
         if (CLOCK not in bag.topics or CLOCK in bag.foreign) and (not wanted or CLOCK in wanted):

@@ -1,5 +1,6 @@
 """sim_node's /diagnostics (1 Hz) and status line: what the node is doing, every counter from
-the start (0 until it moves), WARN while something needs a look, ERROR for a twin."""
+the start (0 until it moves), WARN while something needs a look (a transfer cut short, not one
+that reached its amount), ERROR for a twin."""
 import math
 import time
 
@@ -7,7 +8,7 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from ..commands import ADJUSTMENTS, REJECTIONS
-from ..messages import stamp_ns
+from ..messages import WARN, flow_status, stamp_ns
 from .warnings import Recent
 
 WHEEL_WARN_FRACTION = 0.9  # of max_speed: /diagnostics warns of a wheel near saturation
@@ -41,7 +42,8 @@ class Diagnostics:
         error, warn = self._error(), self._warnings()
         status.level = DiagnosticStatus.ERROR if error else (
             DiagnosticStatus.WARN if warn else DiagnosticStatus.OK)
-        status.message = ', '.join(error + warn) if error or warn else 'running'
+        status.message = ', '.join(error + warn) if error or warn else \
+            flow_status(node.sim.flow_stop_reason)[1]
         status.values = [KeyValue(key=k, value=str(v)) for k, v in self._values().items()]
         self.last_status = status  # what the node last said (tests read it, not the wire)
         msg = DiagnosticArray(status=[status])
@@ -66,7 +68,7 @@ class Diagnostics:
             ('controller stale', commands.controller == 'stale'),
             ('lockstep timeouts', 'lockstep timeouts' in recent),
             ('rejected inputs', 'rejected inputs' in recent),
-            (f'flow stopped: {stop}', stop is not None),
+            (f'flow stopped: {stop}', flow_status(stop)[0] == WARN),  # not a planned finish
             ('late steps', 'late steps' in recent),
             (f'{unheard} input publisher(s) with incompatible QoS', unheard),
             ('callback errors', 'callback errors' in recent),

@@ -140,6 +140,7 @@ class SimNode(Node):
         self.commands.reset(keep_controller)
         self.lockstep.reset()
         self.diagnostics.restart()
+        self.outputs.builder.unwrap.restart()  # the new run's angles start as they are
         self.schedule_from_now()
 
     def schedule_from_now(self):

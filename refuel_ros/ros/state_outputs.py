@@ -1,5 +1,6 @@
-"""sim_node's outputs: the state topics, /clock, refuel/markers and /diagnostics, published
-(and recorded) each step, and the wait at exit until reliable readers have them all."""
+"""sim_node's outputs: the state topics, /clock, refuel/markers, /tf (with /tf_static where
+tf2_msgs is installed) and /diagnostics, published (and recorded) each step, and the wait at
+exit until reliable readers have them all."""
 import collections
 import math
 import time
@@ -11,6 +12,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from diagnostic_msgs.msg import DiagnosticArray
 
 from ..errors import fold
+from ..frames import TF, TF_STATIC, TF_TYPE, FrameBuilder
 from ..markers import MARKERS
 from ..messages import CLOCK, TYPES, output_topics, sensor_topics, stamp_ns
 from .lifetime import say
@@ -42,11 +44,29 @@ class StateOutputs:
         self.markers_pub = node.create_publisher(
             node.types['visualization_msgs/msg/MarkerArray'], MARKERS, self.state_qos)
         self.diagnostics_pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.frames, self.tf_pub = self._frames()
         self.markers_hz = p['markers_hz']
         self._markers_due = -math.inf  # monotonic time from which the next markers may go out
         self.markers_sent = collections.deque(maxlen=1000)  # when they went out (monotonic)
         self.publish_refused = 0  # samples the middleware would not take (see send)
         self.sensor_messages = []  # this step's sensor messages (republished with its state)
+
+    def _frames(self):
+        """(FrameBuilder, /tf publisher), with /tf_static sent once, latched; (None, None)
+        where tf2_msgs is not installed (the PyPI wheels): the markers need no TF."""
+        node = self.node
+        try:
+            tf_type = node.types[TF_TYPE]
+        except ImportError:
+            node.get_logger().info('tf2_msgs is not installed: /tf and /tf_static are not '
+                                   'published (refuel/markers are drawn in eci without TF)')
+            return None, None
+        frames = FrameBuilder(node.types, node.scenario)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.tf_static_pub = node.create_publisher(tf_type, TF_STATIC, latched)
+        self.tf_static_pub.publish(frames.static(node.sim.t))
+        return frames, node.create_publisher(tf_type, TF, self.state_qos)
 
     def all(self):
         """Every state publisher, /clock and refuel/markers included."""
@@ -139,6 +159,8 @@ class StateOutputs:
         msg = self.picture.markers(sample)
         self.send(self.markers_pub, self.recording.write(self.markers_pub.topic_name,
                                                          stamp_ns(sample.t), msg) or msg)
+        if self.frames is not None:  # with the picture: what a viewer draws it by
+            self.send(self.tf_pub, self.frames.transforms(sample))
 
     def wait_for_acks(self):
         """A reliable reader still taking the last steps loses them if the writer goes now;
