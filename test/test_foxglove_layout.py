@@ -148,3 +148,23 @@ def test_receive_time_starts_at_zero_in_an_offline_log(tmp_path):
     start = min(t for _, t, _ in bag.raw_messages())
     for topic in ('/refuel/euler_321', '/refuel/transfer', '/refuel/angular_velocity'):
         assert min(t for _, t, _ in bag.raw_messages([topic])) - start == 0
+
+
+def test_simulate_writes_the_logs_layout_and_refuel_layout_makes_the_same(tmp_path, capsys):
+    from refuel_ros.cli import main
+    log = tmp_path / 'oe'
+    assert main(['simulate', 'oe_astro_nextsat_gnc', '--duration', '20', '--out',
+                 str(log)]) == 0
+    beside = json.loads((log / 'foxglove_layout.json').read_text())
+    assert main(['layout', str(log), '--out', str(tmp_path / 'again.json')]) == 0
+    assert json.loads((tmp_path / 'again.json').read_text()) == beside
+    torques = {p['label'] for p in beside['configById']['Plot!torques']['paths']}
+    from refuel_ros.log import BagReader
+    assert torques == {t.split('/')[-1] for t in BagReader(log).topics
+                       if t.startswith('/refuel/torque/')}
+    detail = beside['configById']['DiagnosticStatusPanel!diag']
+    assert (detail['selectedHardwareId'], detail['selectedName']) == (
+        'oe_astro_nextsat_gnc', 'refuel_ros: refuel simulate')
+    capsys.readouterr()
+    assert main(['layout', str(log), '--out', str(tmp_path / 'again.json')]) == 2
+    assert 'already exists' in capsys.readouterr().err

@@ -30,7 +30,11 @@ RULES = [
     (r'^sim_node --help$', r'\g<0>'),
     (r'^\.venv/bin/refuel (scenarios|info .*|resim .*|plot .*|compare .*|export .*|'
      r'replay .*|log repair .*|scenario (check|schema) .*)$', r'\g<0>'),
-    (r'^(\.venv/bin/refuel simulate trmm_100 --out .*)$', r'\1 --duration 200'),
+    (r'^(\.venv/bin/refuel simulate trmm_100(_arrays)? --out .*)$', r'\1 --duration 200'),
+    (r'^\.venv/bin/refuel layout .*$', r'\g<0>'),
+    # docs/viewer.md's screenshots: npm and a viewer's web build, outside the suite
+    (r'^cd tools/viewer && npm install$', None),
+    (r'^node screenshots\.mjs .*$', None),
     (r'^(\.venv/bin/refuel simulate .*)--duration 600(.*)$', r'\1--duration 3\2'),
     (r'^(\.venv/bin/refuel sweep .*)$', r'\1 --duration 20'),
     (r'^(\.venv/bin/sim_node --ros-args .*)duration_s:=600$', r'\1duration_s:=3'),

@@ -65,6 +65,11 @@ def test_duration_ends_the_run_with_status_0(ros_domain):
     proc = _start(ros_domain, '-p', 'real_time_factor:=0.0', '-p', 'duration_s:=2.0')
     out, _ = proc.communicate(timeout=60)
     assert proc.returncode == 0 and 'duration 2 s reached' in out
+    # /tf as far as this install allows: tf2_msgs present, the node publishes it; absent
+    # (the PyPI wheels), it says so once and runs on
+    import importlib.util
+    if importlib.util.find_spec('tf2_msgs') is None:
+        assert out.count('tf2_msgs is not installed: /tf and /tf_static are not') == 1, out
 
 
 @pytest.mark.parametrize('arg, text', [
