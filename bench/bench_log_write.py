@@ -85,7 +85,7 @@ def simulate_ratio():
             start = time.perf_counter()
             with contextlib.redirect_stdout(io.StringIO()), \
                     contextlib.redirect_stderr(io.StringIO()):
-                cli.main(['simulate', 'trmm_100', *extra])
+                cli.main(['simulate', 'trmm_100', '--rate', '1', *extra])
             times[label] = time.perf_counter() - start
     return times
 

@@ -13,7 +13,7 @@ from .errors import LogWriteError, RefuelError, fold
 from .dependencies import missing
 from .control.gnc import ACTUATORS, FEEDBACKS, PD_DEFAULTS
 from .progress import Progress
-from .runs import check_run, duration_for, simulate
+from .runs import check_run, default_rate, duration_for, simulate
 from .study.sweep import BATCH_RUNS
 
 DEFAULT_RATE_HZ = 1.0
@@ -129,7 +129,13 @@ def cmd_simulate(args):
     if args.out and os.path.lexists(args.out):  # before the run, not after it
         raise RefuelError(f'{args.out}: already exists; choose a new log directory')
     duration = duration_for(scenario, args.duration)
+    chosen = args.rate is None
+    if chosen:
+        args.rate = default_rate(duration)
     check_run(duration, args.rate, args.step, args.rtol)
+    if chosen and args.rate != DEFAULT_RATE_HZ:
+        print(f'rate          {args.rate:g} Hz: the default for a run of {duration:g} s '
+              '(at most 4000 samples; --rate to choose)')
     if args.step:
         from .actuators.wheels import step_problem
         from .dynamics.stack import slosh_step_problem
@@ -425,8 +431,9 @@ def build_parser():
     sim.add_argument('scenario', nargs='?', default=None,
                      help='built-in name or path to a .yaml file (default: oe_astro_nextsat)')
     sim.add_argument('--duration', type=float, help='sim seconds (default: transfer + 10 %%)')
-    sim.add_argument('--rate', type=float, default=DEFAULT_RATE_HZ,
-                     help='output samples per sim second (default: %(default)s)')
+    sim.add_argument('--rate', type=float,
+                     help='output samples per sim second (default: 1, or for a run of over '
+                     '4000 s the rate of at most 4000 samples)')
     sim.add_argument('--step', type=float,
                      help='fixed RK4 step in s (default: adaptive DOP853 with event location)')
     sim.add_argument('--rtol', type=float, default=RTOL, help='DOP853 relative tolerance')

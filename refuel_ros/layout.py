@@ -68,8 +68,10 @@ def _three_d(scenario):
                              'targetOffset': [0, 0, 0], 'targetOrientation': [0, 0, 0, 1],
                              'fovy': 45, 'near': round(distance / 1000, 6),
                              'far': round(distance * 100, 3)},
+                # TF not preloaded: the markers are in eci, the root, and need none; with
+                # preloading a trmm_100 log took 190 s to load, 153 s without (docs/viewer.md)
                 scene={'transforms': {'showLabel': False, 'axisScale': 0.3,
-                                      'enablePreloading': True}},  # /tf is 2 transforms/s
+                                      'enablePreloading': False}},
                 transforms={}, topics={_topic(MARKERS): {'visible': True}}, layers={})
 
 

@@ -13,8 +13,8 @@ semi-transparent, turned by its ``orientation``), ``panels`` (each panel as a fl
 line leading to it: ``tank_leaders``), ``com`` (an opaque sphere, visible through the
 tanks), ``transfer_line`` (its waypoints, donor to receiver, cyan while flowing), ``omega``,
 ``angular_momentum``, ``torque_total`` (arrows from the COM), ``legend`` (a text marker per
-line, below the stack: time, the arrows' magnitudes, the flow; one marker of several lines
-had its lines overdraw each other in Lichtblick).
+line, below the stack: the arrows' magnitudes; one marker of several lines had its lines
+overdraw each other in Lichtblick).
 
 Arrow lengths show magnitude on a log scale: ``cap · extent · (log10(|v| / ref) + 3) / 4``,
 clipped to [0, cap · extent], where ref is |ω| at the first sample for ω, ref_ω · tr(I)/3 for H
@@ -48,11 +48,11 @@ _TO_AXIS = {0: (math.sqrt(0.5), 0.0, math.sqrt(0.5), 0.0),
             1: (math.sqrt(0.5), -math.sqrt(0.5), 0.0, 0.0), 2: (1.0, 0.0, 0.0, 0.0)}
 
 
-LEGEND_WIDTH = 46  # characters per legend line: a fixed-size message (log/batch.py)
-LEGEND_LINES = 5
+LEGEND_WIDTH = 32  # characters per legend line: a fixed-size message (log/batch.py)
+LEGEND_LINES = 3  # |ω|, |H|, |τ|: time and flow are on the viewer's bar and plots
 LABEL_WIDTH = 22  # characters of a tank's label (its name, cut, and its fill)
 TEXT_HEIGHT = 0.1  # of the extent: the layout's camera distance follows the extent too
-LABEL_RADIUS = 1.15  # of the extent: tank labels sit outside everything drawn
+LABEL_RADIUS = 1.05  # of the extent: tank labels sit outside everything drawn
 
 
 class MarkerBuilder:
@@ -90,7 +90,7 @@ class MarkerBuilder:
         for i, tank in enumerate(scenario.tanks):
             self.array.markers[self._label(i)].text = ' ' * LABEL_WIDTH
         for line, legend in enumerate(self.array.markers[-LEGEND_LINES:]):
-            legend.pose.position.z = -(1.2 + 1.4 * TEXT_HEIGHT * line) * e  # below the stack
+            legend.pose.position.z = -(1.1 + 1.6 * TEXT_HEIGHT * line) * e  # below the stack
             legend.text = ' ' * LEGEND_WIDTH
         self._refs = None  # the arrows' reference magnitudes, from the first sample
         self._targets = None  # path -> (object, attribute), resolved on first use
@@ -176,14 +176,11 @@ class MarkerBuilder:
         """LEGEND_LINES arrays of fixed-width ASCII lines (LEGEND_WIDTH bytes), one per
         sample; formatted a column at a time from plain lists (numpy scalars format slowly)."""
         units = {'omega': 'rad/s', 'angular_momentum': 'N m s', 'torque_total': 'N m'}
-        words = {'omega': 'omega', 'angular_momentum': 'momentum', 'torque_total': 'torque'}
-        columns = [[f't = {v:.1f} s' for v in tr.t.tolist()]]
-        for (name, _, label), colour in zip(ARROWS, ('red', 'green', 'blue')):
+        words = {'omega': 'omega', 'angular_momentum': 'H', 'torque_total': 'torque'}
+        columns = []
+        for (name, _, _), colour in zip(ARROWS, ('red', 'green', 'blue')):
             norm = np.sqrt(np.sum(vectors[name] * vectors[name], axis=1)).tolist()
-            columns.append([f'{words[name]} {label} ({colour}): {v:.4g} {units[name]}'
-                            for v in norm])
-        columns.append([f'flow {f:.4g} kg/s, moved {m:.3f} kg'
-                        for f, m in zip(tr.flow_rate.tolist(), tr.transferred.tolist())])
+            columns.append([f'{words[name]} ({colour}) {v:.4g} {units[name]}' for v in norm])
         width = LEGEND_WIDTH
         return [np.array([line[:width].ljust(width).encode() for line in column],
                          dtype=f'S{width}') for column in columns]
@@ -195,13 +192,13 @@ class MarkerBuilder:
     def _label_at(self, i, at):
         """Where tank i's label goes: from the COM toward the tank (eci axes, (N, 3) at),
         turned into the upper half (the legend is below), out to LABEL_RADIUS extents; tank i
-        an eighth of an extent higher than tank i - 1 (two tanks in one direction, an RCS
+        a tenth of an extent higher than tank i - 1 (two tanks in one direction, an RCS
         tank inside the donor, keep apart)."""
         e = self.extent
         up = np.array([0.0, 0.0, 1.0])
         lifted = np.column_stack([at[:, 0], at[:, 1], np.abs(at[:, 2]) + 0.5 * e])
         n = np.sqrt(np.sum(lifted * lifted, axis=1))[:, None]
-        return LABEL_RADIUS * e * lifted / n + (0.125 * e * i) * up
+        return LABEL_RADIUS * e * lifted / n + (0.1 * e * i) * up
 
     def _tank_size(self, tank):
         return 2 * tank.radius if tank.model == 'sphere' else 0.25 * self.extent

@@ -36,6 +36,19 @@ STEPS_MAX = 100_000_000  # fixed steps of one run (about 40 min here)
 RTOL_RANGE = (1e-13, 1e-2)  # below, DOP853 works under round-off; above, it is no answer
 
 
+VIEW_SAMPLES = 4000  # a default run's samples at most: what a viewer's plots load quickly
+
+
+def default_rate(duration):
+    """The output rate when none is asked: 1 Hz, or for a long run the largest rate of a
+    whole-second period with at most VIEW_SAMPLES samples (trmm_100's 5.4 h: 0.2 Hz). A
+    viewer's plots load in time proportional to the messages of the plotted topics
+    (docs/viewer.md: trmm_100 at 1 Hz, 19 581 samples, took 2 to 3 min; at 0.2 Hz 46 s)."""
+    if not duration > VIEW_SAMPLES or not math.isfinite(duration):  # check_run refuses those
+        return 1.0
+    return 1.0 / math.ceil(duration / VIEW_SAMPLES - 1e-9)
+
+
 def check_run(duration, rate_hz, step, rtol):
     """RefuelError unless the run's settings are finite and the run is of a bounded size."""
     if not 0.0 < duration <= DURATION_MAX:

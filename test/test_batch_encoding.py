@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import yaml
 from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
 
 from refuel_ros.simulation import Simulator
 from refuel_ros.log import types, write_trajectory
@@ -73,46 +74,66 @@ def test_extreme_values_encode_exactly():
 def test_the_log_file_equals_one_written_message_by_message(name, tmp_path):
     scenario, tr = _trajectory(name, seconds=300.0)  # 3001 samples: several chunks
     write_trajectory(tmp_path / 'fast', tr, scenario)
+    import refuel_ros.log.bag as bag_module
+    from refuel_ros.log import mcap_writer
     from refuel_ros.log.bag import BagWriter, qos_profile
     from refuel_ros.log.offline import BLOCK_SAMPLES, _status, live_qos, run_metadata
     from refuel_ros.frames import TF, TF_STATIC, TF_TYPE, FrameBuilder
     from refuel_ros.markers import MARKERS, MARKERS_TYPE, MarkerBuilder
     from refuel_ros.messages import DIAGNOSTICS, DIAGNOSTICS_TYPE
 
-    # message by message through BagWriter.write, whose McapWriter.add_message writes what
-    # the mcap library writes (test_mcap_writer.py), the picture in its own chunks as well
-    builder = _builder(scenario, tr)
-    topics = output_topics(tr.torques, wheels=bool(tr.wheel_names))
-    with BagWriter(tmp_path / 'plain' / 'fast', run_metadata(scenario)) as bag:
-        for topic, msgtype in dict(topics, **sensor_topics(scenario.sensors)).items():
-            bag.add_topic(absolute(topic), msgtype, qos=live_qos())
-        bag.add_topic('/' + MARKERS, MARKERS_TYPE, qos=live_qos(), separate=True)
-        bag.add_topic(DIAGNOSTICS, DIAGNOSTICS_TYPE, qos=[qos_profile(depth=10)])
-        bag.add_topic(TF, TF_TYPE, qos=[qos_profile(depth=100)], separate=True)
-        bag.add_topic(TF_STATIC, TF_TYPE, qos=[qos_profile(transient_local=True, depth=1)])
-        picture = MarkerBuilder(types.message_classes(), scenario)
-        frames = FrameBuilder(types.message_classes(), scenario)
-        bag.write(TF_STATIC, 0, types.serialize(frames.static(0.0), TF_TYPE))
-        for start in range(0, len(tr), BLOCK_SAMPLES):  # markers after each block
-            block = range(start, min(start + BLOCK_SAMPLES, len(tr)))
-            for i in block:
-                sample = tr.sample(i)
-                ns = stamp_ns(sample.t)
-                bag.write(CLOCK, ns, types.serialize(builder.clock(sample.t),
-                                                     topics[CLOCK]))
-                for topic, msg in builder.messages(sample):
-                    bag.write(absolute(topic), ns, types.serialize(msg, topics[topic]))
-            for i in block:  # a status each whole second of sim time, and the last
-                sample = tr.sample(i)
-                if i % 10 == 0 or i == len(tr) - 1:
-                    bag.write(DIAGNOSTICS, stamp_ns(sample.t), types.serialize(
-                        _status(builder, scenario, sample, ()), DIAGNOSTICS_TYPE))
-            for i in block:  # 0.1 s samples, markers and /tf at 10 Hz: every one
-                sample = tr.sample(i)
-                bag.write('/' + MARKERS, stamp_ns(sample.t),
-                          types.serialize(picture.markers(sample), MARKERS_TYPE))
-                bag.write(TF, stamp_ns(sample.t),
-                          types.serialize(frames.transforms(sample), TF_TYPE))
+    class LibraryWriter:
+        """The mcap library's Writer behind BagWriter's calls (one message at a time)."""
+
+        def __init__(self, stream, chunk_size):
+            self.w = Writer(stream, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+
+        def __getattr__(self, name):
+            return getattr(self.w, name)
+
+        def add_message(self, channel, t, data, publish, sequence):
+            self.w.add_message(channel_id=channel, log_time=t, data=data,
+                               publish_time=publish, sequence=sequence)
+
+        def register_schema(self, name, encoding, data):
+            return self.w.register_schema(name=name, encoding=encoding, data=data)
+    bag_module.McapWriter, saved = LibraryWriter, bag_module.McapWriter
+    try:
+        builder = _builder(scenario, tr)
+        topics = output_topics(tr.torques, wheels=bool(tr.wheel_names))
+        with BagWriter(tmp_path / 'plain' / 'fast', run_metadata(scenario)) as bag:
+            for topic, msgtype in dict(topics, **sensor_topics(scenario.sensors)).items():
+                bag.add_topic(absolute(topic), msgtype, qos=live_qos())
+            bag.add_topic('/' + MARKERS, MARKERS_TYPE, qos=live_qos())
+            bag.add_topic(DIAGNOSTICS, DIAGNOSTICS_TYPE, qos=[qos_profile(depth=10)])
+            bag.add_topic(TF, TF_TYPE, qos=[qos_profile(depth=100)])
+            bag.add_topic(TF_STATIC, TF_TYPE, qos=[qos_profile(transient_local=True, depth=1)])
+            picture = MarkerBuilder(types.message_classes(), scenario)
+            frames = FrameBuilder(types.message_classes(), scenario)
+            bag.write(TF_STATIC, 0, types.serialize(frames.static(0.0), TF_TYPE))
+            for start in range(0, len(tr), BLOCK_SAMPLES):  # markers after each block
+                block = range(start, min(start + BLOCK_SAMPLES, len(tr)))
+                for i in block:
+                    sample = tr.sample(i)
+                    ns = stamp_ns(sample.t)
+                    bag.write(CLOCK, ns, types.serialize(builder.clock(sample.t),
+                                                         topics[CLOCK]))
+                    for topic, msg in builder.messages(sample):
+                        bag.write(absolute(topic), ns, types.serialize(msg, topics[topic]))
+                for i in block:  # a status each whole second of sim time, and the last
+                    sample = tr.sample(i)
+                    if i % 10 == 0 or i == len(tr) - 1:
+                        bag.write(DIAGNOSTICS, stamp_ns(sample.t), types.serialize(
+                            _status(builder, scenario, sample, ()), DIAGNOSTICS_TYPE))
+                for i in block:  # 0.1 s samples, markers and /tf at 10 Hz: every one
+                    sample = tr.sample(i)
+                    bag.write('/' + MARKERS, stamp_ns(sample.t),
+                              types.serialize(picture.markers(sample), MARKERS_TYPE))
+                    bag.write(TF, stamp_ns(sample.t),
+                              types.serialize(frames.transforms(sample), TF_TYPE))
+    finally:
+        bag_module.McapWriter = saved
+    assert mcap_writer.McapWriter is saved
     fast = (tmp_path / 'fast' / 'fast_0.mcap').read_bytes()
     plain = (tmp_path / 'plain' / 'fast' / 'fast_0.mcap').read_bytes()
     assert fast == plain

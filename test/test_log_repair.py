@@ -36,7 +36,7 @@ def _killed(bag):
 
 @pytest.fixture(scope='module')
 def complete_log(tmp_path_factory):
-    """A finished offline log of 200 s of Orbital Express (about 32 000 messages, 1.9 MB)."""
+    """A finished offline log of 200 s of Orbital Express (34 219 messages, 2.3 MB)."""
     scenario = load_scenario('oe_astro_nextsat')
     path = tmp_path_factory.mktemp('logs') / 'oe'
     write_trajectory(path, Simulator(scenario).advance(200.0, 0.1), scenario)
@@ -430,7 +430,7 @@ def _tmpfs(path, size):
 def test_a_real_full_disk_during_repair_then_room_again(complete_log, tmp_path):
     """The issue's reproduction on a real file system: a small tmpfs, filled up."""
     disk = tmp_path / 'disk'
-    if not _tmpfs(disk, '4m'):
+    if not _tmpfs(disk, '8m'):
         pytest.skip('mounting a tmpfs needs root')
     try:
         data = _mcap(complete_log).read_bytes()

@@ -72,8 +72,8 @@ def test_arrows_point_along_omega_h_and_torque_and_the_legend_gives_their_size()
     assert np.dot(tip, h) > 0
     legend = markers['legend']
     assert {m.type for m in legend} == {TEXT}
-    assert f'(red): {np.linalg.norm(sample.omega):.4g} rad/s' in legend[1].text
-    assert f'(green): {np.linalg.norm(h):.4g} N m s' in legend[2].text
+    assert f'(red) {np.linalg.norm(sample.omega):.4g} rad/s' in legend[0].text
+    assert f'(green) {np.linalg.norm(h):.4g} N m s' in legend[1].text
 
 
 def test_tanks_go_from_red_to_green_as_they_fill():

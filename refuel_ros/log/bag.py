@@ -184,10 +184,8 @@ class BagWriter:
                 self._mcap.add_metadata(RUN_METADATA, self._run_metadata)
             self._add_rosbag2_record(self._bag_metadata(placeholder=True))
 
-    def add_topic(self, name, msgtype, qos=None, type_hash=None, schema=None, separate=False):
-        """Register a topic (absolute name) of msgtype; qos is a list of qos_profile() dicts.
-        separate: its messages go into chunks of their own (large messages a plot never
-        reads, such as refuel/markers: a viewer's plots then skip them; log/mcap_writer.py)."""
+    def add_topic(self, name, msgtype, qos=None, type_hash=None, schema=None):
+        """Register a topic (absolute name) of msgtype; qos is a list of qos_profile() dicts."""
         if name in self._topics:
             return
         qos = qos if qos is not None else [qos_profile()]
@@ -195,7 +193,7 @@ class BagWriter:
         text = schema if schema is not None else types.schema_text(msgtype)
         self._add_channel(name, msgtype, ('ros2msg', text.encode()), 'cdr',
                           {'offered_qos_profiles': _qos_yaml(qos), 'topic_type_hash': type_hash},
-                          qos, group=1 if separate else 0)
+                          qos)
 
     def copy_channel(self, channel, schema):
         """Register a channel as another MCAP file holds it: mcap Channel and Schema records
@@ -207,7 +205,7 @@ class BagWriter:
                                  (schema.encoding, schema.data) if schema else None,
                                  channel.message_encoding, metadata, qos)['channel']
 
-    def _add_channel(self, name, msgtype, schema, message_encoding, metadata, qos, group=0):
+    def _add_channel(self, name, msgtype, schema, message_encoding, metadata, qos):
         if schema is not None and (msgtype, schema) not in self._schemas:
             with self._io():
                 self._schemas[msgtype, schema] = self._mcap.register_schema(
@@ -216,7 +214,7 @@ class BagWriter:
             channel = self._mcap.register_channel(
                 topic=name, message_encoding=message_encoding,
                 schema_id=0 if schema is None else self._schemas[msgtype, schema],
-                metadata=metadata, group=group)
+                metadata=metadata)
         type_hash = metadata.get('topic_type_hash', '')
         entry = {'name': name, 'channel': channel, 'type': msgtype, 'qos': qos,
                  'hash': type_hash, 'encoding': message_encoding, 'count': 0}

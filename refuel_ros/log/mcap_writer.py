@@ -7,14 +7,6 @@ time, ≈ 5 µs per message, the larger part of an offline run; a block of fixed
 built with numpy (log/batch.py) costs a fraction of that. The summary records (schemas,
 channels, statistics, indexes, footer) are written with the library's own record classes, so
 the file layout stays its layout; test_mcap_writer.py compares whole files with its output.
-
-Chunk groups (``register_channel(..., group=1)``), which the library does not have: a group's
-messages go into chunks of their own, so an indexed reader that wants other topics never
-inflates them (a viewer filling its plots skipped the 3D markers, 65 % of a log's bytes).
-Chunks of two groups overlap in time, which MCAP allows: indexed readers (rosbag2, mcap,
-Foxglove, Lichtblick) merge them by log time. Each group's chunks hold the Schema and Channel
-records of its channels, so a reader that streams the file meets them before their
-messages. With one group the file is the library's, byte for byte.
 """
 import struct
 import zlib
@@ -51,10 +43,6 @@ class McapWriter:
         self._end = 0
         self._chunk_count = 0
         self._metadata_count = 0
-        self._group = 0  # whose chunk the fields below hold; the others wait in _parked
-        self._parked = {}  # group -> its open chunk's state
-        self._channel_group = {}
-        self._schema_groups = {}  # schema id -> groups whose chunks have held its record
         self._new_chunk()
 
     # ----------------------------------------------------------------------------- records
@@ -67,25 +55,18 @@ class McapWriter:
         schema_id = len(self._schemas) + 1
         schema = Schema(id=schema_id, data=data, encoding=encoding, name=name)
         self._schemas[schema_id] = schema
-        self._schema_groups[schema_id] = {self._group}
         self._chunk_record(schema)
         return schema_id
 
-    def register_channel(self, topic, message_encoding, schema_id, metadata=None, group=0):
+    def register_channel(self, topic, message_encoding, schema_id, metadata=None):
         channel_id = len(self._channels) + 1
         channel = Channel(id=channel_id, topic=topic, message_encoding=message_encoding,
                           schema_id=schema_id, metadata=dict(metadata or {}))
         self._channels[channel_id] = channel
-        self._channel_group[channel_id] = group
-        self._use(group)
-        if schema_id and group not in self._schema_groups[schema_id]:
-            self._schema_groups[schema_id].add(group)
-            self._chunk_record(self._schemas[schema_id])  # the same record, in this group too
         self._chunk_record(channel)
         return channel_id
 
     def add_message(self, channel_id, log_time, data, publish_time, sequence=0):
-        self._use(self._channel_group[channel_id])
         self._note_messages(channel_id, log_time, log_time, 1)
         index = self._index.setdefault(channel_id, ([], [], []))
         index[0].append(log_time)
@@ -101,10 +82,6 @@ class McapWriter:
         """Append n whole Message records laid end to end in ``data`` (uint8), record k of
         ``sizes[k]`` bytes on channel ``channels[k]`` at ``log_times[k]``; chunks close where
         add_message one by one would close them."""
-        groups = {self._channel_group[int(c)] for c in np.unique(channels)}
-        if len(groups) != 1:
-            raise ValueError('a block of messages must lie in one chunk group')
-        self._use(groups.pop())
         ends = np.cumsum(sizes, dtype=np.int64)
         starts = ends - np.asarray(sizes, dtype=np.int64)
         n, i = len(ends), 0
@@ -135,13 +112,13 @@ class McapWriter:
             data_size=len(data), name=name, media_type=media_type))
 
     def flush(self):
-        """Close the open chunks (those that hold a message) and push everything to the OS."""
-        self._finalize_all()
+        """Close the open chunk (if it holds a message) and push everything to the OS."""
+        self._finalize_chunk()
         self._stream.flush()
 
     def finish(self):
-        """Close the last chunks, write DataEnd, the summary and the footer."""
-        self._finalize_all()
+        """Close the last chunk, write DataEnd, the summary and the footer."""
+        self._finalize_chunk()
         self._write_record(DataEnd(0))
         summary_start = self._stream.tell()
         summary = RecordBuilder()
@@ -171,26 +148,6 @@ class McapWriter:
         self._stream.write(MCAP0_MAGIC)
 
     # ----------------------------------------------------------------------------- chunks
-
-    _STATE = ('_chunk', '_chunk_messages', '_chunk_start', '_chunk_end', '_index')
-
-    def _use(self, group):
-        """Make group's open chunk the one the fields hold (the other waits in _parked)."""
-        if group == self._group:
-            return
-        self._parked[self._group] = tuple(getattr(self, name) for name in self._STATE)
-        if group in self._parked:
-            for name, value in zip(self._STATE, self._parked.pop(group)):
-                setattr(self, name, value)
-        else:
-            self._new_chunk()
-        self._group = group
-
-    def _finalize_all(self):
-        """Close every group's open chunk, in group order."""
-        for group in sorted({self._group, *self._parked}):
-            self._use(group)
-            self._finalize_chunk()
 
     def _new_chunk(self):
         self._chunk = bytearray()

@@ -80,11 +80,9 @@ def write_trajectory(path, trajectory, scenario, progress=None, events=(),
     with BagWriter(path, run_metadata(scenario, **info)) as bag:
         for topic, msgtype in list(topics.items()) + list(sensors.items()):
             bag.add_topic(absolute(topic), msgtype, qos=live_qos())
-        # the picture in chunks of its own: 65 % of a long log's bytes, which a viewer
-        # filling its plots then never inflates (docs/logs.md, viewer load times)
-        bag.add_topic(absolute(MARKERS), MARKERS_TYPE, qos=live_qos(), separate=True)
+        bag.add_topic(absolute(MARKERS), MARKERS_TYPE, qos=live_qos())
         bag.add_topic(DIAGNOSTICS, DIAGNOSTICS_TYPE, qos=[qos_profile(depth=10)])
-        bag.add_topic(TF, TF_TYPE, qos=[qos_profile(depth=100)], separate=True)
+        bag.add_topic(TF, TF_TYPE, qos=[qos_profile(depth=100)])
         bag.add_topic(TF_STATIC, TF_TYPE, qos=[qos_profile(transient_local=True, depth=1)])
         bag.write(TF_STATIC, stamp_ns(first.t),
                   types.serialize(frames.static(first.t), TF_TYPE))
