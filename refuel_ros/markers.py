@@ -9,8 +9,8 @@ viewers render in float32, where shapes 7e6 m from the origin jitter by metres.
 Namespaces (one marker id each unless said): ``bodies`` (each dry structure as its shape,
 semi-transparent, turned by its ``orientation``), ``panels`` (each panel as a flat plate),
 ``tanks`` (a translucent sphere per tank, red empty -> green full, scaled by fill),
-``tank_labels`` (each tank's name and fill, outside the stack toward the tank and above it, a
-line leading to it: ``tank_leaders``), ``com`` (an opaque sphere, visible through the
+``tank_labels`` (each tank's name and fill, above the stack over the tank, a line leading
+down to it: ``tank_leaders``), ``com`` (an opaque sphere, visible through the
 tanks), ``transfer_line`` (its waypoints, donor to receiver, cyan while flowing), ``omega``,
 ``angular_momentum``, ``torque_total`` (arrows from the COM), ``legend`` (a text marker per
 line, below the stack: the arrows' magnitudes; one marker of several lines had its lines
@@ -190,15 +190,14 @@ class MarkerBuilder:
         return len(self.scenario.bodies) + len(self.panels) + len(self.scenario.tanks) + i
 
     def _label_at(self, i, at):
-        """Where tank i's label goes: from the COM toward the tank (eci axes, (N, 3) at),
-        turned into the upper half (the legend is below), out to LABEL_RADIUS extents; tank i
-        a tenth of an extent higher than tank i - 1 (two tanks in one direction, an RCS
-        tank inside the donor, keep apart)."""
+        """Where tank i's label goes: straight above the tank (eci axes, (N, 3) at), over
+        everything drawn (LABEL_RADIUS extents up), so that nothing stands between it and the
+        layout's camera, which looks down at 30°; tank i a tenth of an extent higher than
+        tank i - 1 (two tanks one above the other, an RCS tank inside the donor, keep apart).
+        The legend is below the stack."""
         e = self.extent
-        up = np.array([0.0, 0.0, 1.0])
-        lifted = np.column_stack([at[:, 0], at[:, 1], np.abs(at[:, 2]) + 0.5 * e])
-        n = np.sqrt(np.sum(lifted * lifted, axis=1))[:, None]
-        return LABEL_RADIUS * e * lifted / n + (0.1 * e * i) * up
+        return np.column_stack([at[:, 0], at[:, 1],
+                                np.full(len(at), (LABEL_RADIUS + 0.1 * i) * e)])
 
     def _tank_size(self, tank):
         return 2 * tank.radius if tank.model == 'sphere' else 0.25 * self.extent

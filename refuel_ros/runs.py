@@ -43,7 +43,7 @@ def default_rate(duration):
     """The output rate when none is asked: 1 Hz, or for a long run the largest rate of a
     whole-second period with at most VIEW_SAMPLES samples (trmm_100's 5.4 h: 0.2 Hz). A
     viewer's plots load in time proportional to the messages of the plotted topics
-    (docs/viewer.md: trmm_100 at 1 Hz, 19 581 samples, took 2 to 3 min; at 0.2 Hz 46 s)."""
+    (docs/viewer.md: trmm_100 at 1 Hz, 19 581 samples, took 2 to 3.5 min; at 0.2 Hz 57 s)."""
     if not duration > VIEW_SAMPLES or not math.isfinite(duration):  # check_run refuses those
         return 1.0
     return 1.0 / math.ceil(duration / VIEW_SAMPLES - 1e-9)
