@@ -192,12 +192,12 @@ class MarkerBuilder:
     def _label_at(self, i, at):
         """Where tank i's label goes: straight above the tank (eci axes, (N, 3) at), over
         everything drawn (LABEL_RADIUS extents up), so that nothing stands between it and the
-        layout's camera, which looks down at 30°; tank i a tenth of an extent higher than
-        tank i - 1 (two tanks one above the other, an RCS tank inside the donor, keep apart).
-        The legend is below the stack."""
+        layout's camera, which looks down at 30°; tank i 0.15 extents higher than tank i - 1
+        (two tanks one above the other, an RCS tank inside the donor, keep apart). The
+        legend is below the stack."""
         e = self.extent
         return np.column_stack([at[:, 0], at[:, 1],
-                                np.full(len(at), (LABEL_RADIUS + 0.1 * i) * e)])
+                                np.full(len(at), (LABEL_RADIUS + 0.15 * i) * e)])
 
     def _tank_size(self, tank):
         return 2 * tank.radius if tank.model == 'sphere' else 0.25 * self.extent
@@ -283,13 +283,16 @@ def _target(root, path):
 
 
 def extent(scenario):
-    """Largest distance of a body's surface from the stack origin, m (a size for markers)."""
+    """Largest distance of a body's surface or a panel's edge from the stack origin, m (a
+    size for markers and the layout's camera: TRMM's wings reach 7.5 m, its bodies 4 m)."""
     far = 0.5
     for body in scenario.bodies:
         s = body.shape
         half = (max(s.size) / 2 if s.kind == 'box' else
                 max(s.radius, s.length / 2) if s.kind == 'cylinder' else 0.0)
         far = max(far, math.sqrt(sum(c * c for c in body.position)) + half)
+        for panel in body.panels:
+            far = max(far, math.sqrt(sum(c * c for c in panel.position)) + max(panel.size) / 2)
     return far
 
 
