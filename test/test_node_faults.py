@@ -1,6 +1,7 @@
 """sim_node in its own process under faults a user meets: a twin of the same name, a disk that
 fills up, a log directory that cannot be made, and Ctrl-C pressed twice."""
 import os
+import re
 import resource
 import signal
 import subprocess
@@ -93,8 +94,11 @@ def test_a_full_disk_in_refuel_simulate_is_one_line(tmp_path):
     cli = subprocess.run([sys.executable, '-m', 'refuel_ros', 'simulate', 'trmm_100',
                           '--out', str(out)], capture_output=True, text=True, timeout=120,
                          preexec_fn=small_disk)
-    assert cli.returncode == 2 and cli.stderr.count('\n') == 1, cli.stderr
-    assert 'writing failed: File too large' in cli.stderr and 'Traceback' not in cli.stderr
+    # one line of error; progress lines come every 5 s on a pipe, as many as the run lasted
+    lines = [line for line in cli.stderr.splitlines()
+             if not re.match(r'(simulating|writing log): [\d.]+ %, \d+ s$', line)]
+    assert cli.returncode == 2 and len(lines) == 1, cli.stderr
+    assert 'writing failed: File too large' in lines[0] and 'Traceback' not in cli.stderr
     assert repair(out).messages > 0
 
 
