@@ -4,12 +4,11 @@ import os
 import signal
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
 from .simulation import RTOL
-from .errors import LogWriteError, RefuelError, fold
+from .errors import RefuelError, fold
 from .dependencies import missing
 from .control.gnc import ACTUATORS, FEEDBACKS, PD_DEFAULTS
 from .progress import Progress
@@ -166,68 +165,17 @@ def cmd_simulate(args):
                                  integrator=integrator, duration=duration, rate=args.rate,
                                  step=args.step, rtol=args.rtol, **loop)
         progress.close()
-        layout = _write_layout(Path(args.out), scenario, tr.torques)
+        from .layout_files import beside_log
+        layout = beside_log(args.out, scenario, tr.torques)
         print(f'log           {args.out} ({count} messages, {len(tr)} samples); '
               f'viewer layout {layout.name}')
     return 0
 
 
-LAYOUT_FILE = 'foxglove_layout.json'  # beside a log: import it in Foxglove or Lichtblick
-
-
-def _write_layout(directory, scenario, torque_sources):
-    """The Foxglove / Lichtblick layout of this run, beside its log (layout.py)."""
-    from . import layout
-    path = directory / LAYOUT_FILE
-    try:
-        path.write_text(layout.text(scenario, torque_sources), encoding='utf-8')
-    except OSError as exc:
-        raise LogWriteError(f'{path}: {exc.strerror or exc}; the log itself is complete') \
-            from None
-    return path
-
-
 def cmd_layout(args):
-    """A viewer layout for a scenario (by name or file) or for a log's scenario record."""
-    from . import layout
-    scenario, sources, status = _layout_source(args.source)
-    text = layout.text(scenario, sources, status)
-    if args.out is None:
-        sys.stdout.write(text)
-        return 0
-    if os.path.lexists(args.out):
-        raise RefuelError(f'{args.out}: already exists; choose a new file')
-    try:
-        Path(args.out).write_text(text, encoding='utf-8')
-    except OSError as exc:
-        raise RefuelError(f'{args.out}: {exc.strerror or exc}') from None
-    print(f'layout        {args.out}')
+    from .layout_files import write_layout
+    write_layout(args.source, args.out)
     return 0
-
-
-def _layout_source(source):
-    """(scenario, torque sources, /diagnostics status name) of a log with a scenario
-    record (the status its run reported), or of a scenario (a live sim_node's)."""
-    from .layout import LIVE_STATUS, OFFLINE_STATUS
-    from .messages import DIAGNOSTICS, TORQUE_PREFIX
-    from .scenario import load_scenario, parse_scenario
-    path = Path(source)
-    if path.is_dir() or path.suffix == '.mcap':
-        from .log import BagReader
-        bag = BagReader(path)
-        text = bag.metadata.get('refuel_ros', {}).get('scenario')
-        if text is None:
-            raise RefuelError(f'{source}: no refuel_ros scenario record in this log; give '
-                              'the scenario instead (refuel layout SCENARIO)')
-        prefix = '/' + TORQUE_PREFIX
-        sources = [t[len(prefix):] for t in bag.topics if t.startswith(prefix)]
-        status = next((m.status[0].name for _, _, m in bag.messages([DIAGNOSTICS])
-                       if m.status), OFFLINE_STATUS) if DIAGNOSTICS in bag.topics else \
-            OFFLINE_STATUS
-        return parse_scenario(text, f'{source} (stored scenario)'), sources, status
-    from .simulation import Simulator
-    scenario = load_scenario(source)
-    return scenario, list(Simulator(scenario).sample().torques), LIVE_STATUS
 
 
 def cmd_sweep(args):
