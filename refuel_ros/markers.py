@@ -87,8 +87,8 @@ class MarkerBuilder:
             + [self._arrow(name, colour) for name, colour, _ in ARROWS]
             + [self._marker('legend', line, TEXT, scale=(0.0, 0.0, TEXT_HEIGHT * e),
                             rgba=(1.0, 1.0, 1.0, 1.0)) for line in range(LEGEND_LINES)]))
-        for i, tank in enumerate(scenario.tanks):
-            self.array.markers[self._label(i)].text = ' ' * LABEL_WIDTH
+        for label in (m for m in self.array.markers if m.ns == 'tank_labels'):
+            label.text = ' ' * LABEL_WIDTH  # fixed width: a fixed-size message
         for line, legend in enumerate(self.array.markers[-LEGEND_LINES:]):
             legend.pose.position.z = -(1.1 + 1.6 * TEXT_HEIGHT * line) * e  # below the stack
             legend.text = ' ' * LEGEND_WIDTH
@@ -184,10 +184,6 @@ class MarkerBuilder:
         width = LEGEND_WIDTH
         return [np.array([line[:width].ljust(width).encode() for line in column],
                          dtype=f'S{width}') for column in columns]
-
-    def _label(self, i):
-        """Index in the array of tank i's label (after the bodies, panels and tanks)."""
-        return len(self.scenario.bodies) + len(self.panels) + len(self.scenario.tanks) + i
 
     def _label_at(self, i, at):
         """Where tank i's label goes: straight above the tank (eci axes, (N, 3) at), over
