@@ -597,6 +597,7 @@ _HOLD = ('import sys\nfrom refuel_ros.log.bag import BagWriter\n'
          "print('writing', flush=True)\nsys.stdin.readline()\n")
 
 
+@pytest.mark.process
 def test_a_log_still_being_written_is_not_repaired(tmp_path):
     """A recorder holds its directory's lock while it writes: a repair then (or a second
     repair) changes nothing and says why; once the writer is gone, the repair runs."""
