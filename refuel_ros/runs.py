@@ -127,22 +127,22 @@ def simulate(sim, duration, rate_hz, step, rtol, progress, loop=None):
     return run
 
 
-def run_loop(sim, duration, rate_hz, step, rtol, progress, sensors, gnc=None, control_hz=None,
-             max_control_torque=math.inf):
-    """Run sim for duration s one control period at a time, as sim_node in lockstep with a
-    controller answering every step: at each period's start the sensors that are due read
-    (sensors, a SensorSuite), the controller (gnc, a control.gnc.Gnc, or None) turns the
-    step's measurements into commands, which go through the node's rules (commands.py) and
-    are held over the period. Without a controller the period is the output period.
+@dataclass(frozen=True)
+class LoopGrid:
+    """The steps of a closed loop: its period (s), the periods per output sample, the
+    periods of the run and the fixed steps per period (0: adaptive)."""
 
-    The output period (1/rate_hz) must be a whole number of control periods (1/control_hz).
-    Returns a Run."""
-    from .commands import Commands
-    from .control.effort import Effort
-    from .dynamics.output import Trajectory
-    from .messages import stamp_ns
-    check_run(duration, rate_hz, step, rtol)
-    period = 1.0 / (control_hz if gnc is not None else rate_hz)
+    period: float
+    every: int
+    steps: int
+    substeps: int
+
+
+def loop_grid(duration, rate_hz, step, control_hz):
+    """The LoopGrid of a run of duration s with output at rate_hz, fixed step (None:
+    adaptive) and control at control_hz (None: no controller, the period is the output
+    period); RefuelError naming the option that does not fit."""
+    period = 1.0 / (control_hz or rate_hz)
     every = round(1.0 / rate_hz / period)
     if every < 1 or abs(every * period * rate_hz - 1.0) > 1e-9:
         raise RefuelError(f'--rate {rate_hz:g} Hz: the output period must be a whole number '
@@ -157,37 +157,59 @@ def run_loop(sim, duration, rate_hz, step, rtol, progress, sensors, gnc=None, co
     if steps < 1:
         raise RefuelError(f'--duration {duration:g} s is shorter than one control period '
                           f'({period:g} s)')
+    return LoopGrid(period, every, steps, round(period / step) if step else 0)
+
+
+def run_loop(sim, duration, rate_hz, step, rtol, progress, sensors, gnc=None, control_hz=None,
+             max_control_torque=math.inf):
+    """Run sim for duration s one control period at a time, as sim_node in lockstep with a
+    controller answering every step: at each period's start the sensors that are due read
+    (sensors, a SensorSuite), the controller (gnc, a control.gnc.Gnc, or None) turns the
+    step's measurements into commands, which go through the node's rules (commands.py) and
+    are held over the period. Without a controller the period is the output period.
+
+    The output period (1/rate_hz) must be a whole number of control periods (1/control_hz).
+    Returns a Run."""
+    from .commands import Commands
+    from .control.effort import Effort
+    from .messages import stamp_ns
+    from .simulation import sampling
+    check_run(duration, rate_hz, step, rtol)
+    grid = loop_grid(duration, rate_hz, step, control_hz if gnc is not None else None)
+    period, every, steps, substeps = grid.period, grid.every, grid.steps, grid.substeps
     commands = Commands(sim, max_control_torque, 0.0, lockstep=False, step_s=period)
     effort = Effort()
-    samples, readings = [], []
+    samples, readings = ([], [], [], [], []), []
     for k in range(steps + 1):
-        sample = sim.sample()
-        if k % every == 0 or k == steps:
-            samples.append(sample)
+        if k % every == 0 or k == steps:  # the outputs at once at the end (sampling.py)
+            sampling.append(sim, samples, sim.t, sim._state, sim.flow_rate)
         if k == steps:
             break
         reading = sensors.read(sim.t, stamp_ns(sim.t),
-                               lambda: sim.sensor_truth(sensors.imu_position, sample))
+                               lambda: sim.sensor_truth(sensors.imu_position, sim.sample()))
         if not reading.empty:
             readings.append(reading)
         if gnc is not None:
-            _control(gnc, commands, sample, reading, sensors)
+            _control(gnc, commands, sim, reading, sensors)
         effort.add_step(sim, period)
-        if step:
-            sim.run_fixed(period, step, period)
-        else:
-            sim.advance(period, period, rtol=rtol)
+        for _ in range(substeps):  # what run_fixed(period, step, period) steps, unsampled
+            sim.step(step)
+        if not step:
+            sim.advance(period, None, rtol=rtol)
         progress(k + 1, steps)
-    return Run(Trajectory.from_samples(samples), readings, effort)
+    return Run(sampling.trajectory(sim, *samples), readings, effort)
 
 
-def _control(gnc, commands, sample, reading, sensors):
-    """One controller cycle on this step's sample and readings, its command applied."""
+def _control(gnc, commands, sim, reading, sensors):
+    """One controller cycle on sim's state now and this step's readings, its command
+    applied. The controller reads what the state's Sample publishes: q normalised as
+    ``sampling.sample_of`` does, ω and the wheel speeds as they are."""
     from .messages import stamp_ns
-    gnc.observe_truth(sample.quaternion, sample.omega)
-    if sample.wheel_names:
-        gnc.observe_wheels(sample.wheel_speed)
-    ns = stamp_ns(sample.t)
+    from .simulation.state import unit
+    gnc.observe_truth(unit(sim._state[:4]), sim._state[4:7])
+    if sim.wheel_names:
+        gnc.observe_wheels(sim.part_state(sim.wheels)[:len(sim.wheel_names)])
+    ns = stamp_ns(sim.t)
     t = ns * 1e-9  # the time a controller over topics reads from the stamp
     if gnc.feedback == 'sensors':
         if reading.gyro is not None:

@@ -105,6 +105,12 @@ class ReactionWheels(StatePart):
                                for w, u in zip(self.specs, torques))
         return self.commanded
 
+    def mode(self):  # the held command: a sample taken later shows the command of its time
+        return self.commanded
+
+    def set_mode(self, mode):
+        self.commanded = mode
+
     def applied(self, y):
         """Motor torque each drive applies at speeds y (N·m)."""
         return tuple(motor_torque(u, s, w.max_torque, w.max_speed)

@@ -99,8 +99,9 @@ class StatePart:
     the part's model, or None; ``drawn(y)`` -> [(tank index, kg)] the part took out of the
     stack (an open system: propellant expelled); ``com_accel(inst, y, ydot)`` -> the part of
     c̈ (m/s², stack axes) its accelerations make (for the accelerometer), None for none;
-    ``mode()`` / ``set_mode(m)``: a discrete state outside y (which thrusters fire), saved
-    with each sample so that outputs are computed later in the mode they had.
+    ``mode()`` / ``set_mode(m)``: a discrete state outside y (which thrusters fire, the
+    wheels' held command), saved with each sample so that outputs are computed later in the
+    mode they had.
 
     A *rotor* (``rotor = True``: constant mass properties, momentum along fixed axes) also
     offers the gyrostat form (``spin_inertia``, ``gyrostat(ω, y)``, ``rates(ω̇, y, net)``):

@@ -20,7 +20,7 @@ def advance(sim, duration, sample_period, rtol=RTOL, atol=ATOL, progress=None):
     sample_period s from the current time (both ends included). progress(done, total) is
     told the samples passed as the solve goes, from inside it: a run cut into pieces for its
     progress restarted DOP853 at each piece (2 to 8 times the work)."""
-    n = int(math.floor(duration / sample_period + 1e-9))
+    n = int(math.floor(duration / (sample_period or duration) + 1e-9))
     report = _Report(progress, sim.t, sample_period, n) if progress else None
     return drive(plan(sim, duration, sample_period, rtol, atol), partial(solve, report=report))
 
@@ -71,7 +71,11 @@ def bound_events(request):
 
 def plan(sim, duration, sample_period, rtol=RTOL, atol=ATOL):
     """The run of ``advance`` as a generator: it yields each Solve it needs, is sent the
-    result, and returns the Trajectory. One run's logic, however its solves are done."""
+    result, and returns the Trajectory (None for sample_period None: the solves of a single
+    period, unsampled, as a closed loop takes them). One run's logic, however its solves
+    are done."""
+    sampled = sample_period is not None
+    sample_period = sample_period if sampled else duration
     n = int(math.floor(duration / sample_period + 1e-9))
     end = sim.t + duration
     times = sim.t + sample_period * np.arange(n + 1)
@@ -98,7 +102,7 @@ def plan(sim, duration, sample_period, rtol=RTOL, atol=ATOL):
         if last:
             break
     sim._clock = (sim.t, None, 0)
-    return sampling.trajectory(sim, *samples)
+    return sampling.trajectory(sim, *samples) if sampled else None
 
 
 def integrate(sim, t_end, seg, t_eval, rtol, atol, samples):

@@ -293,8 +293,8 @@ class Simulator:
 
     def advance(self, duration, sample_period, rtol=RTOL, atol=ATOL, progress=None):
         """Integrate adaptively (DOP853) for duration s and return the Trajectory sampled every
-        sample_period s from the current time, both ends included; progress(done, total):
-        told the samples passed (simulation/adaptive.py)."""
+        sample_period s from the current time, both ends included (None: unsampled, returns
+        None); progress(done, total): told the samples passed (simulation/adaptive.py)."""
         return adaptive.advance(self, duration, sample_period, rtol, atol, progress)
 
     def run_fixed(self, duration, dt, sample_period):
