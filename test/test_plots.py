@@ -28,6 +28,20 @@ def test_round_off_axes_say_so_and_are_not_magnified():
     assert m.note.startswith('constant 0.01') and m.ylim[1] - m.ylim[0] > 1e-6
 
 
+def test_values_left_out_are_counted_but_gaps_left_on_purpose_are_not():
+    """A log's inf and 1e308 are not drawn and the panel says how many; the study's gaps
+    (a zero magnitude left off a log axis as NaN, Series.gaps) are not "values left out"."""
+    t = np.arange(6.0)
+    y = np.array([1.0, np.inf, 1e308, np.nan, 2.0, 3.0])
+    data, gaps = tidy(Figure('f', 'f', [Panel('a', [Series('a', t, y.copy())]),
+                                        Panel('b', [Series('b', t, y.copy(), gaps=True)])])).panels
+    assert data.note.startswith('3 values non-finite or beyond')
+    assert gaps.note.startswith('2 values non-finite or beyond')
+    clean = tidy(Figure('g', 'g', [Panel('c', [Series('c', t, np.where(t == 3, np.nan, t + 1),
+                                                      gaps=True)])])).panels[0]
+    assert clean.note == '' and np.isnan(clean.series[0].y[3])
+
+
 def test_equal_curves_are_drawn_once_and_labelled_equal():
     scenario = mission('trmm_100')  # no environment: total = mass_flow + control (zero)
     tr = Simulator(scenario).advance(200.0, 10.0)

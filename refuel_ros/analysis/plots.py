@@ -21,6 +21,7 @@ class Series:
     label: str
     t: np.ndarray
     y: np.ndarray
+    gaps: bool = False  # its NaN are gaps left on purpose (zeros off a log axis), not data
 
 
 ROUNDOFF = 1e-9  # relative size under which values are taken as floating-point round-off
@@ -258,7 +259,7 @@ def _mask(panel):
     for s in panel.series:
         bad = ~(np.abs(s.y) <= DRAW_MAX)  # NaN compares false: bad too
         if bad.any():
-            hidden += int(bad.sum())
+            hidden += int((bad & ~np.isnan(s.y)).sum() if s.gaps else bad.sum())
             s.y = np.where(bad, np.nan, s.y)
     return hidden
 

@@ -151,7 +151,7 @@ def case_figures(study, name, with_tr, without):
         magnitude = np.linalg.norm(arrays.fields['torque'], axis=1)
         if magnitude.max() > 0.0:  # zero (SRP in eclipse, no flow) is left out of a log axis
             series.append(Series(source, arrays.t, np.where(magnitude > 0.0, magnitude,
-                                                            np.nan)))
+                                                            np.nan), gaps=True))
     values = np.concatenate([s.y[np.isfinite(s.y)] for s in series])
     top = values.max()
     study.figure(Figure(f'{name}_torques', f'{name}: |torque| about the moving COM, by source',
