@@ -6,6 +6,11 @@
 2. The same torque-free (no orbit).
 3. A single run: simulation/dop853.py against scipy's solve_ivp on the same right-hand side
    (what adaptive runs used before), interleaved, CPU time.
+4. The closed loop: the example controller (PD attitude hold, ideal torque, the true state,
+   10 Hz, RK4 at 0.1 s, as `make study`'s effort runs) over the same draws in orbit, N runs at
+   once (study/closed_loop.py) against the loop of `refuel simulate --controller pd` alone;
+   then the torque-free rate damping (kp = 0), every run --loop-duration s; then in orbit
+   adaptively (each period a DOP853 solve), --adaptive-loop-duration s.
 
 What libm costs the batch (dynamics/generic.py takes the C library's exp, sin, ... element by
 element): the in-orbit batch is timed again with numpy's own functions put in their place,
@@ -13,7 +18,7 @@ unchecked (on an AVX-512 CPU they round differently).
 
 Each batch is checked against its runs alone (bit for bit) before it is timed.
 
-    python bench/bench_batch.py [--runs 256] [--alone 8]
+    python bench/bench_batch.py [--runs 256] [--alone 8] [--loop-duration 600]
 """
 import argparse
 import contextlib
@@ -25,11 +30,13 @@ from functools import partial
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from refuel_ros.runs import default_duration
+from refuel_ros.control.gnc import PD_DEFAULTS
+from refuel_ros.runs import default_duration, simulate
 from refuel_ros.scenario import load_scenario, scenario_data, scenario_from_dict
 from refuel_ros.simulation import Simulator, adaptive
 from refuel_ros.simulation.batched import advance_many
 from refuel_ros.study.cases import torque_free
+from refuel_ros.study.closed_loop import run_loops
 
 
 def variants(count, free):
@@ -103,6 +110,29 @@ def monte_carlo(label, free, runs, alone_count):
               f'{unchecked / runs * 1e3:.1f} ms per run; libm costs {together / unchecked:.2f}x')
 
 
+def closed_loop(label, free, runs, alone_count, duration, step=0.1):
+    """The batched closed loop's CPU time per run against ALONE of the runs one at a time
+    (step None: adaptive, each period a DOP853 solve)."""
+    scenarios = variants(runs, free)
+    loop = {'controller': 'pd', 'actuator': 'torque', 'feedback': 'truth',
+            'kp': 0.0 if free else PD_DEFAULTS['kp'], 'kd': PD_DEFAULTS['kd'],
+            'k_null': PD_DEFAULTS['k_null'], 'control_hz': 10.0, 'max_control_torque': 10.0}
+    picked = list(range(0, runs, max(1, runs // alone_count)))[:alone_count]
+    alone, singles = cpu(lambda: [simulate(Simulator(scenarios[k]), duration, 1.0, step, 1e-11,
+                                           lambda d, t: None, loop) for k in picked])
+    together, batch = cpu(lambda: run_loops([Simulator(s) for s in scenarios],
+                                            [duration] * runs, 1.0, step, loop))
+    for k, a in zip(picked, singles):
+        b = batch[k]
+        assert np.array_equal(a.trajectory.quaternion, b.trajectory.quaternion)
+        assert a.effort.torque_integral == b.effort.torque_integral
+    per_alone, per_batch = alone / len(picked), together / runs
+    how = f'RK4 {step:g} s' if step else 'DOP853'
+    print(f'closed loop, {label}: {runs} runs of {duration:g} s, PD at 10 Hz, {how}; '
+          f'alone {per_alone * 1e3:.0f} ms per run ({len(picked)} runs timed), batched '
+          f'{per_batch * 1e3:.1f} ms per run: {per_alone / per_batch:.1f}x')
+
+
 def single(name, duration, repeats=3):
     """One solve of a run (its first flow piece, to its first event): simulation/dop853.py
     against scipy's solve_ivp, the same right-hand side, events and samples."""
@@ -125,11 +155,22 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--runs', type=int, default=256)
     parser.add_argument('--alone', type=int, default=8)
+    parser.add_argument('--loop-duration', type=float, default=600.0)
+    parser.add_argument('--adaptive-loop-duration', type=float, default=120.0)
+    parser.add_argument('--only-loop', action='store_true', help='section 4 only')
     args = parser.parse_args()
+    if args.only_loop:
+        closed_loop('in orbit', False, args.runs, args.alone, args.loop_duration)
+        closed_loop('torque-free', True, args.runs, args.alone, args.loop_duration)
+        closed_loop('in orbit', False, args.runs, args.alone, args.adaptive_loop_duration, None)
+        return
     monte_carlo('in orbit, mission environment', False, args.runs, args.alone)
     monte_carlo('torque-free', True, args.runs, args.alone)
     single('trmm_100', 600.0)
     single('centaur_10', 600.0)
+    closed_loop('in orbit', False, args.runs, args.alone, args.loop_duration)
+    closed_loop('torque-free', True, args.runs, args.alone, args.loop_duration)
+    closed_loop('in orbit', False, args.runs, args.alone, args.adaptive_loop_duration, None)
 
 
 if __name__ == '__main__':

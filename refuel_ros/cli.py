@@ -407,7 +407,8 @@ def build_parser():
     sweep.add_argument('--duration', type=float, help='sim seconds (default: each run\'s '
                        'transfer + 10 %%)')
     sweep.add_argument('--rate', type=float, default=DEFAULT_RATE_HZ, help='output samples/s')
-    sweep.add_argument('--step', type=float, help='fixed RK4 step in s (runs one at a time)')
+    sweep.add_argument('--step', type=float, help='fixed RK4 step in s (runs without a '
+                       'controller then go one at a time)')
     sweep.add_argument('--rtol', type=float, default=RTOL, help='DOP853 relative tolerance')
     sweep.add_argument('--workers', type=int,
                        help='local worker processes (default: the cores)')

@@ -27,6 +27,9 @@ Every rejection and adjustment is counted by reason (for /diagnostics), and retu
 import math
 from collections import Counter
 
+import numpy as np
+
+from .dynamics.generic import is_scalar
 from .dynamics.rotation import scaled
 
 CONTROL_FRAMES = ('stack', 'stack_com')
@@ -50,6 +53,10 @@ def saturate(values, limit):
     input.
     """
     big, unit, length = scaled(values)
+    if not is_scalar(big):  # (N,) arrays of runs: each run's values as alone
+        with np.errstate(divide='ignore', invalid='ignore'):
+            keep = (big == 0.0) | (length <= limit / big)
+            return tuple(np.where(keep, v, u * (limit / length)) for v, u in zip(values, unit))
     if big == 0.0 or length <= limit / big:  # |values| <= limit, compared without overflow
         return values
     return tuple(u * (limit / length) for u in unit)

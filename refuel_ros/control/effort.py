@@ -15,6 +15,8 @@ controller commands), from the values applied at the step's start:
 """
 import math
 
+from ..dynamics.generic import sqrt
+
 
 class Effort:
     """Running control-effort figures of one run of a Simulator."""
@@ -54,7 +56,7 @@ class Effort:
             x = tx + sum(p[1][0] for p in pulses[i:])
             y = ty + sum(p[1][1] for p in pulses[i:])
             z = tz + sum(p[1][2] for p in pulses[i:])
-            self.torque_integral += math.sqrt(x * x + y * y + z * z) * max(0.0, end - start)
+            self.torque_integral += sqrt(x * x + y * y + z * z) * max(0.0, end - start)
             start = max(start, end)
 
     def values(self, wheels=False, thrusters=False):

@@ -5,8 +5,7 @@
 
 with q and q_target rotations of stack w.r.t. eci, scalar first.
 """
-import math
-
+from ..dynamics.generic import all_finite, where
 from ..dynamics.rotation import normalized
 
 
@@ -19,7 +18,7 @@ def pd_torque(q, q_target, omega, kp, kd):
     ex = tw * x - tx * w - ty * z + tz * y
     ey = tw * y + tx * z - ty * w - tz * x
     ez = tw * z - tx * y + ty * x - tz * w
-    sign = 1.0 if ew >= 0.0 else -1.0  # the shorter way round
+    sign = where(ew >= 0.0, 1.0, -1.0)  # the shorter way round
     return tuple(-kp * 2.0 * sign * e - kd * wi for e, wi in zip((ex, ey, ez), omega))
 
 
@@ -32,8 +31,9 @@ class PdLaw:
 
     def torque(self, q, omega):
         """τ (N·m, stack axes), or None for a state that is not usable (non-finite, zero q,
-        or a torque that overflows)."""
-        if not all(math.isfinite(c) for c in tuple(q) + tuple(omega)):
+        or a torque that overflows). q and omega may hold (N,) arrays of runs: a batch of
+        laws, each run's target its own first attitude (None if any run's is unusable)."""
+        if not all_finite(tuple(q) + tuple(omega)):
             return None
         q = normalized(tuple(q))
         if q is None:
@@ -41,4 +41,4 @@ class PdLaw:
         if self.target is None:
             self.target = q
         torque = pd_torque(q, self.target, omega, self.kp, self.kd)
-        return torque if all(math.isfinite(c) for c in torque) else None
+        return torque if all_finite(torque) else None

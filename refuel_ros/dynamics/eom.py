@@ -10,6 +10,7 @@ arithmetic, and this loop runs four times per step (bench/bench_dynamics.py meas
 Symmetric tensors travel as 6-tuples (xx, yy, zz, xy, xz, yz). With an orbit the Simulator
 appends r and v and builds the full right-hand side around ``rates``.
 """
+from .generic import pow_half
 
 
 def sym6(matrix):
@@ -128,7 +129,7 @@ def rk4_step(state, h, xdot, torque, inertia, torque_fn=None, t=0.0):
     x = state[1] + sixth * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
     y = state[2] + sixth * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
     z = state[3] + sixth * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3])
-    norm = (w * w + x * x + y * y + z * z) ** 0.5
+    norm = pow_half(w * w + x * x + y * y + z * z)
     return (w / norm, x / norm, y / norm, z / norm,
             state[4] + sixth * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4]),
             state[5] + sixth * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5]),

@@ -67,6 +67,9 @@ cos = _either(math.cos, _libm(math.cos, np.cos))
 asin = _either(math.asin, _libm(math.asin, np.arcsin))
 acos = _either(math.acos, _libm(math.acos, np.arccos))
 radians = _either(math.radians, np.radians)  # x * (pi / 180) on both
+# x ** 0.5 as a float rounds it (C's pow()), on an array too: for eom.rk4_step, which has
+# always written it so and whose runs keep their bits
+pow_half = _either(lambda x: x ** 0.5, _libm(lambda x: math.pow(x, 0.5), np.sqrt))
 _atan2 = _libm(math.atan2, np.arctan2)
 
 
@@ -74,6 +77,12 @@ def atan2(y, x):
     if isinstance(y, _SCALAR) and isinstance(x, _SCALAR):
         return math.atan2(y, x)
     return _atan2(y, x)
+
+
+def all_finite(values):
+    """Whether every float, or every element of every array, of values is finite."""
+    return all(math.isfinite(v) if isinstance(v, _SCALAR) else bool(np.isfinite(v).all())
+               for v in values)
 
 
 def where(condition, a, b):

@@ -8,17 +8,24 @@ The ``*_rows`` functions work on Python floats (matrices as three row tuples): t
 calls them once per output sample, where numpy's per-call overhead on 3×3 arrays would cost
 more than the arithmetic. The numpy-facing functions wrap them.
 """
+import functools
 import math
 
 import numpy as np
 
-from .generic import asin, atan2, clip
+from .generic import asin, atan2, clip, is_scalar, sqrt
 
 
 def scaled(values):
     """(big, unit, length) with values = big * unit, the largest |component| of unit 1 and
     length = |unit| in [1, sqrt(n)]; big is 0 for a zero vector. The norm big * length of any
-    finite vector, taken this way, neither overflows (1e308² is inf) nor underflows."""
+    finite vector, taken this way, neither overflows (1e308² is inf) nor underflows. On (N,)
+    arrays of runs, each run's numbers as alone (a zero vector's unit is then NaN)."""
+    if not is_scalar(values[0]):
+        big = functools.reduce(np.maximum, [np.abs(v) for v in values])
+        with np.errstate(divide='ignore', invalid='ignore'):
+            unit = tuple(v / big for v in values)
+        return big, unit, sqrt(sum(u * u for u in unit))
     big = max(abs(v) for v in values)
     if big == 0.0:
         return 0.0, tuple(values), 0.0
@@ -27,9 +34,11 @@ def scaled(values):
 
 
 def normalized(values):
-    """values / |values| for a finite vector, without overflow; None for a zero one."""
+    """values / |values| for a finite vector, without overflow; None for a zero one (for
+    arrays of runs: if any run's is zero)."""
     big, unit, length = scaled(values)
-    return None if big == 0.0 else tuple(u / length for u in unit)
+    zero = big == 0.0 if is_scalar(big) else not big.all()
+    return None if zero else tuple(u / length for u in unit)
 
 
 def quat_rows(q):

@@ -60,10 +60,11 @@ def stackable(sims):
 
 class Stack:
     """N Simulators without parts seen as one whose numbers are (N,) arrays: what rhs.rhs,
-    rhs.derivative and the environment read of a Simulator, and nothing else."""
+    rhs.derivative, the environment and the effort read of a Simulator, and nothing else."""
 
     _fast = True
     _coupling = Coupling(())  # no parts: no plumes, no loads
+    wheels = rcs = None  # what control/effort.py asks of a closed loop's actuators
 
     def __init__(self, sims):
         first = sims[0]
@@ -238,3 +239,47 @@ class _Batch:
         if bad:
             raise BatchFailed('a run left the bounds of a spacecraft')
         return out
+
+
+class AdaptiveBatch:
+    """Simulators sims (each unbatchable() None, stackable together, all at one time)
+    advanced together a period at a time, each its own DOP853 solve of it as ``advance``
+    alone (``advance_many``), for a closed loop (study/closed_loop.py): FixedBatch's face
+    (simulation/batched_fixed.py), with each run's state in its own Simulator."""
+
+    wheels = rcs = None  # a closed loop's effort (control/effort.py) asks
+
+    def __init__(self, sims, rtol=adaptive.RTOL):
+        self.sims, self.rtol, self.t = list(sims), rtol, sims[0].t
+
+    @property
+    def state(self):
+        return tuple(np.array([s._state for s in self.sims]).T)
+
+    @property
+    def rate(self):
+        return np.array([s.flow_rate for s in self.sims])
+
+    @property
+    def control_torque(self):
+        return _columns([s.control_torque for s in self.sims])
+
+    def set_control(self, torque):
+        for sim, held in zip(self.sims, zip(*(np.asarray(c).tolist() for c in torque))):
+            sim.control_torque = held
+
+    def advance(self, duration):
+        """Every run ``advance(duration, None)`` (unsampled), at once."""
+        advance_many(self.sims, [duration] * len(self.sims), None, self.rtol)
+        self.t = self.sims[0].t
+
+    def take(self, keep):
+        out = AdaptiveBatch([self.sims[j] for j in keep], self.rtol)
+        out.t = self.t
+        return out
+
+    def finish(self, j):
+        pass  # each Simulator holds its run
+
+    def snapshot(self):
+        return self.t, np.array(self.state), self.rate, np.array(self.control_torque)

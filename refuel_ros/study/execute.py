@@ -107,14 +107,15 @@ def _batch_or_single(cases, s):
 
 def _batched(cases, sims, s):
     durations = [d for _, pair, d in cases for _ in pair]
-    trajectories = batch.advance_many(sims, durations, 1.0 / s.rate_hz, s.rtol)
+    if s.loop:
+        done = batch.run_loops(sims, durations, s.rate_hz, s.step, s.loop, s.rtol)
+        runs = [(sim, run.trajectory, run) for sim, run in zip(sims, done)]
+    else:
+        trajectories = batch.advance_many(sims, durations, 1.0 / s.rate_hz, s.rtol)
+        runs = [(sim, tr, None) for sim, tr in zip(sims, trajectories)]
     width = 2 if s.baseline else 1
-    out = []
-    for k, (index, pair, duration) in enumerate(cases):
-        runs = [(sim, tr, None) for sim, tr in zip(sims[k * width:(k + 1) * width],
-                                                   trajectories[k * width:(k + 1) * width])]
-        out.append(_result(index, pair, runs, s, True))
-    return out
+    return [_result(index, pair, runs[k * width:(k + 1) * width], s, True)
+            for k, (index, pair, duration) in enumerate(cases)]
 
 
 def _single(index, pair, duration, s):
