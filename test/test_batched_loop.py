@@ -9,6 +9,7 @@ Oracle: the run alone. Bit for bit, because the batch is meant to be the same ar
 (the same functions on (N,) arrays), and anything else would be a second formula.
 """
 import copy
+import csv
 
 import numpy as np
 import pytest
@@ -165,3 +166,19 @@ def test_a_closed_loop_sweep_is_batched_and_its_rows_are_those_of_runs_alone(tmp
     assert '(0 batched, 10 one at a time, 0 failed)' in capsys.readouterr().out
     a, b = ((tmp_path / d / 'summary.csv').read_bytes() for d in ('batched', 'alone'))
     assert a == b and b'effort_torque_integral_nms' in a
+
+
+def test_a_draw_too_short_for_a_control_period_fails_alone_in_a_batched_sweep(
+        tmp_path, capsys):
+    """Each run's own duration (its transfer + 10 %) is checked against the control period
+    before the batch: a draw shorter than one period is that run's error row, and the
+    others run batched (before, the error left the batch and ended the whole sweep)."""
+    from refuel_ros.cli import main
+    status = main(['sweep', 'oe_astro_nextsat', '--out', str(tmp_path), '--samples', '40',
+                   '--seed', '3', '--vary', 'transfer.amount=uniform(0.0001,0.003)',
+                   '--controller', 'pd', '--step', '0.1', '--workers', '1'])
+    rows = list(csv.DictReader(open(tmp_path / 'summary.csv', newline='')))
+    short = [r for r in rows if r['status'] != 'ok']
+    assert status == 0 and 0 < len(short) < len(rows) - 16
+    assert all('shorter than one control period' in r['status'] for r in short)
+    assert f'({len(rows) - len(short)} batched' in capsys.readouterr().out

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..simulation import Simulator
 from ..errors import RefuelError, fold
-from ..runs import check_run, duration_for, simulate
+from ..runs import check_run, duration_for, loop_grid, simulate
 from . import batch, metrics
 from .spec import build
 
@@ -71,6 +71,8 @@ def run_unit(unit):
                 if s.baseline else [scenario]
             duration = duration_for(scenario, s.duration)
             check_run(duration, s.rate_hz, s.step, s.rtol)  # each run its own size
+            if s.loop:  # and its own control periods, batched or not
+                loop_grid(duration, s.rate_hz, s.step, s.loop['control_hz'])
             cases.append((index, pair, duration))
         except RefuelError as exc:
             results.append(Result(index, {}, _status(exc), False))
