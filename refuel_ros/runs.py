@@ -155,8 +155,8 @@ def loop_grid(duration, rate_hz, step, control_hz):
         raise RefuelError(f'--step {step:g} s must divide the control period {period:g} s '
                           '(1 / --control-hz)')
     if steps < 1:
-        raise RefuelError(f'--duration {duration:g} s is shorter than one control period '
-                          f'({period:g} s)')
+        raise RefuelError(f'the run\'s {duration:g} s (--duration, or the transfer plus '
+                          f'10 %) are shorter than one control period ({period:g} s)')
     return LoopGrid(period, every, steps, round(period / step) if step else 0)
 
 

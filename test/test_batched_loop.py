@@ -81,7 +81,7 @@ def runs(request):
     durations = [start + 7.3 * i for i in range(len(scenarios))]  # each ends on its own
     loop = _loop(kp=0.0 if free else PD_DEFAULTS['kp'])
     sims = [Simulator(s) for s in scenarios]
-    together = list(zip(sims, run_loops(sims, durations, 1.0, step, loop)))
+    together = list(zip(sims, run_loops(sims, durations, 1.0, step, loop, live_min=1)))
     alone = [_alone(s, d, loop, step) for s, d in zip(scenarios, durations)]
     return scenarios, alone, together
 
@@ -112,12 +112,26 @@ def test_a_closed_loop_does_not_depend_on_its_companions():
 
     def together(chosen, durations):
         sims = [Simulator(s) for s in chosen]
-        return list(zip(sims, run_loops(sims, durations, 1.0, STEP, loop)))
+        return list(zip(sims, run_loops(sims, durations, 1.0, STEP, loop, live_min=1)))
     first = together(scenarios, [60.0, 45.0, 30.0])
     second = together([scenarios[2], scenarios[0]], [30.0, 60.0])
     _same(first[0], second[1], 'run 0')
     _same(first[2], second[0], 'run 2')
     _same(first[1], together([scenarios[1]], [45.0])[0], 'run 1 in a batch of one')
+
+
+@pytest.mark.parametrize('step', [STEP, None])
+def test_runs_left_few_in_a_batch_go_on_alone_as_they_were(step):
+    """Once fewer than LIVE_MIN (8) runs are live, each goes on alone from where it is (its
+    law's target, its effort so far): nine runs, two ending at 20 s, the rest later, each
+    the run alone bit for bit; a long run no longer steps on as a batch of one."""
+    scenarios = _variants(9, seed=13)
+    durations = [20.0, 20.0] + [30.0 + 1.3 * i for i in range(7)]
+    loop = _loop()
+    sims = [Simulator(s) for s in scenarios]
+    together = list(zip(sims, run_loops(sims, durations, 1.0, step, loop)))
+    for i, (scenario, duration) in enumerate(zip(scenarios, durations)):
+        _same(_alone(scenario, duration, loop, step), together[i], f'run {i}')
 
 
 def test_the_law_and_the_saturation_on_arrays_are_each_runs_own():
