@@ -76,7 +76,8 @@ def test_the_log_file_equals_one_written_message_by_message(name, tmp_path):
     write_trajectory(tmp_path / 'fast', tr, scenario)
     import refuel_ros.log.bag as bag_module
     from refuel_ros.log import mcap_writer
-    from refuel_ros.log.bag import BagWriter, qos_profile
+    from refuel_ros.log.bag import BagWriter
+    from refuel_ros.log.metadata import qos_profile
     from refuel_ros.log.offline import BLOCK_SAMPLES, _status, live_qos, run_metadata
     from refuel_ros.frames import TF, TF_STATIC, TF_TYPE, FrameBuilder
     from refuel_ros.markers import MARKERS, MARKERS_TYPE, MarkerBuilder

@@ -21,7 +21,7 @@ from mcap.records import Channel, Chunk, Schema
 from refuel_ros.simulation import Simulator
 from refuel_ros.errors import LogWriteError, RefuelError
 from refuel_ros.log import BagReader, BagWriter, write_trajectory
-from refuel_ros.log.bag import load_yaml
+from refuel_ros.log.metadata import load_yaml
 from refuel_ros.log.repair import describe, repair
 from refuel_ros.log.stream import DamagedLog, records
 from refuel_ros.scenario import load_scenario

@@ -11,7 +11,8 @@ from ..sensors.suite import SensorSuite
 from ..frames import TF, TF_STATIC, TF_TYPE, FrameBuilder
 from ..markers import MARKERS, MARKERS_TYPE, MarkerBuilder
 from . import types
-from .bag import BagWriter, qos_profile
+from .bag import BagWriter
+from .metadata import qos_profile
 from .batch import BatchEncoder
 
 BLOCK_SAMPLES = 2000  # samples encoded at once: large enough to amortise, small for memory

@@ -32,8 +32,8 @@ from mcap.records import Attachment, Channel, Message, Metadata, Schema
 
 from ..errors import LogWriteError, RefuelError
 from . import lock
-from .bag import (ROSBAG2_RECORD, RUN_METADATA, BagReader, BagWriter, load_yaml,
-                  write_metadata_yaml)
+from .bag import ROSBAG2_RECORD, RUN_METADATA, BagReader, BagWriter
+from .metadata import load_yaml, write_metadata_yaml
 from .stream import DamagedLog, OverLimit, records
 
 BROKEN = '.broken'
