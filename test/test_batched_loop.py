@@ -132,6 +132,9 @@ def test_runs_left_few_in_a_batch_go_on_alone_as_they_were(step):
     together = list(zip(sims, run_loops(sims, durations, 1.0, step, loop)))
     for i, (scenario, duration) in enumerate(zip(scenarios, durations)):
         _same(_alone(scenario, duration, loop, step), together[i], f'run {i}')
+    few = [Simulator(s) for s in scenarios[:2]]  # too few from the start: alone at once
+    for i, run in enumerate(run_loops(few, durations[:2], 1.0, step, loop)):
+        _same(_alone(scenarios[i], durations[i], loop, step), (few[i], run), f'few {i}')
 
 
 def test_the_law_and_the_saturation_on_arrays_are_each_runs_own():

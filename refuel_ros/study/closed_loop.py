@@ -93,7 +93,8 @@ def _drive(ctx, batch, law, effort, index, k, sampled=False):
             for j, run in enumerate(index):  # each on alone, where it is
                 batch.finish(j)
                 one = PdLaw(law.kp, law.kd, None)
-                one.target = tuple(float(c[j]) for c in law.target)
+                if law.target is not None:  # None: no period taken yet (too few from start)
+                    one.target = tuple(float(c[j]) for c in law.target)
                 alone = Effort()
                 alone.torque_integral = _element(effort.torque_integral, j)
                 _drive(ctx, OneRun(ctx.sims[run], ctx.rtol), one, alone, index[j:j + 1], k,
