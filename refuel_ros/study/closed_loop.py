@@ -100,7 +100,8 @@ def _drive(ctx, batch, law, effort, index, k, sampled=False):
                 _drive(ctx, OneRun(ctx.sims[run], ctx.rtol), one, alone, index[j:j + 1], k,
                        sampled=True)
             return
-        torque = law.torque(unit(batch.state[:4]), batch.state[4:7])
+        state = batch.state  # (an adaptive batch builds it from its Simulators)
+        torque = law.torque(unit(state[:4]), state[4:7])
         if torque is None:
             raise BatchFailed('a state the controller cannot use')
         batch.set_control(saturate(torque, ctx.limit))
