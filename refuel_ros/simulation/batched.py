@@ -230,15 +230,23 @@ class _Batch:
         out = np.empty((self.runs, self.n))
         with np.errstate(all='ignore'):
             out.T[:] = adaptive.rhs.rhs(self.stack, t, state, self.rate, 0.0)
-            bad = not (np.isfinite(out).all() and np.isfinite(y).all()) \
-                or np.abs(rows[:, 4:7]).max() > OMEGA_LIMIT
-            if self.n > 8 and not bad:
-                r = np.sqrt(np.add.reduce(rows[:, 8:11] * rows[:, 8:11], axis=1))
-                bad = r.min() < R_EARTH or r.max() > ORBIT_RADIUS_MAX
-        out = out.ravel()
-        if bad:
-            raise BatchFailed('a run left the bounds of a spacecraft')
-        return out
+        if not np.isfinite(out).all():
+            raise BatchFailed('a derivative is not finite')
+        check(rows)
+        return out.ravel()
+
+
+def check(rows):
+    """BatchFailed if a run's state (a row of rows, (N, n)) is one bounds.out_of_bounds
+    refuses: not finite, spinning past OMEGA_LIMIT, an orbit in the ground or past
+    ORBIT_RADIUS_MAX. A run alone then stops with its own message."""
+    with np.errstate(all='ignore'):
+        bad = not np.isfinite(rows).all() or np.abs(rows[:, 4:7]).max() > OMEGA_LIMIT
+        if rows.shape[1] > 8 and not bad:
+            r = np.sqrt(np.add.reduce(rows[:, 8:11] * rows[:, 8:11], axis=1))
+            bad = r.min() < R_EARTH or r.max() > ORBIT_RADIUS_MAX
+    if bad:
+        raise BatchFailed('a run left the bounds of a spacecraft')
 
 
 class AdaptiveBatch:

@@ -10,11 +10,9 @@ theirs whole; neither waits for the other or moves off its grid.
 """
 import numpy as np
 
-from ..environment.orbit import R_EARTH
 from ..errors import SimulationError
 from . import fixed_step
-from .batched import BatchFailed, Stack
-from .bounds import OMEGA_LIMIT, ORBIT_RADIUS_MAX
+from .batched import BatchFailed, Stack, check
 
 
 class FixedBatch:
@@ -75,7 +73,7 @@ class FixedBatch:
         for j in alone:
             self._alone(j, dt)
         self.t, self._clock = t_end, (base, step_dt, k + 1)
-        self._check()
+        check(np.array(self.stack._state).T)
 
     @property
     def rate(self):
@@ -102,23 +100,7 @@ class FixedBatch:
         except SimulationError as exc:
             raise BatchFailed(str(exc)) from None
         for column, value in zip(self.stack._state, sim._state):
-            column[j] = value
-        self.command[j] = sim.flow.ramp[2]
-
-    def _check(self):
-        """BatchFailed if a run's state is one bounds.out_of_bounds refuses (non-finite, a
-        rate past OMEGA_LIMIT, an orbit in the ground or past ORBIT_RADIUS_MAX)."""
-        s = self.stack._state
-        total = sum(s)
-        with np.errstate(all='ignore'):
-            bad = total - total != 0.0
-            bad |= np.maximum(np.maximum(np.abs(s[4]), np.abs(s[5])), np.abs(s[6])) \
-                > OMEGA_LIMIT
-            if len(s) > 8:
-                r = np.sqrt(s[8] * s[8] + s[9] * s[9] + s[10] * s[10])
-                bad |= (r < R_EARTH) | (r > ORBIT_RADIUS_MAX)
-        if bad.any():
-            raise BatchFailed('a run left the bounds of a spacecraft')
+            column[j] = value  # its command holds: a stop leaves x at the bound, rate() 0
 
     def take(self, keep):
         """A batch of the runs at indices keep only (the others ended), in that order."""
@@ -133,8 +115,8 @@ class FixedBatch:
 
     def snapshot(self):
         """(t, states (n, N), flows (N,), control torques (3, N)) now, copied."""
-        held = np.broadcast_arrays(*self.stack.control_torque, self.stack._state[0])[:3]
-        return self.t, np.array(self.stack._state), self.rate, np.array(held)
+        return (self.t, np.array(self.stack._state), self.rate,
+                np.array(self.stack.control_torque))
 
     def finish(self, j):
         """Leave run j's Simulator where the run is now (its time, state and clock)."""
