@@ -49,7 +49,9 @@ def main():
     differ = 0
     with tempfile.TemporaryDirectory() as tmp:
         for i, (case, argv) in enumerate(cases()):
-            sha = digest(argv, Path(tmp) / f'run{i}')
+            # named by the case: the directory's name is in the log, so a run numbered in
+            # order would change when a scenario is added before it
+            sha = digest(argv, Path(tmp) / case.replace(' ', '_'))
             mark = '' if not expected or expected.get(case) == sha else '  DIFFERS'
             differ += bool(mark)
             print(f'{sha}  {case}{mark}', flush=True)
