@@ -66,6 +66,12 @@ def summary(scenario, sim, tr, wall, run=None):
         lines.append(f'slosh         peak displacement {np.abs(tr.slosh[:, :n]).max():.3g} m, '
                      f'{n} axes; energy {tr.kinetic_energy[0] + tr.potential_energy[0]:.6g} -> '
                      f'{tr.kinetic_energy[-1] + tr.potential_energy[-1]:.6g} J')
+    if sim.panels is not None:
+        peak = np.abs(tr.panel_angle).max(axis=0)
+        lines.append('panels        peak hinge angle ' + ', '.join(
+            f'{name} {a:.3g} rad' for name, a in zip(sim.panel_names, peak))
+            + f'; energy {tr.kinetic_energy[0] + tr.potential_energy[0]:.6g} -> '
+            f'{tr.kinetic_energy[-1] + tr.potential_energy[-1]:.6g} J')
     for t, reason in sim.events:
         lines.append(f'flow stopped  at t = {t:.3f} s: {reason}')
     if not sim.events and sim.flow_stop_reason and not tr.flow_rate.any():
@@ -137,8 +143,9 @@ def cmd_simulate(args):
               '(at most 4000 samples; --rate to choose)')
     if args.step:
         from .actuators.wheels import step_problem
-        from .dynamics.stack import slosh_step_problem
+        from .dynamics.stack import hinge_step_problem, slosh_step_problem
         for problem in (slosh_step_problem(scenario, args.step),
+                        hinge_step_problem(scenario, args.step),
                         step_problem(scenario.wheels, args.step)):
             if problem:
                 print(f'refuel: warning: {problem} (--step)', file=sys.stderr)

@@ -16,7 +16,7 @@ from .environment.model import SOURCES
 from .markers import FRAME, MARKERS, extent
 from .messages import (
     ANGULAR_MOMENTUM, ANGULAR_VELOCITY, DIAGNOSTICS, EULER, IMU, MASS_PROPERTIES, STAR_TRACKER,
-    TORQUE_PREFIX, TRANSFER, WHEELS)
+    PANELS, TORQUE_PREFIX, TRANSFER, WHEELS)
 
 CAMERA_DISTANCE = 3.6  # of the extent: the stack and its legend fill the 3D panel
 TORQUE_AXIS = 'y'  # pitch: the axis gravity gradient and the line's lever arms load most
@@ -165,6 +165,18 @@ def _gnc_tab(scenario, torque_sources):
     return panels, left if right is None else _split('row', left, right, 50)
 
 
+def _structure_tab(scenario):
+    """Hinged panels: angle and the hinge's torque, per panel; None without any."""
+    names = [f'{b.name}.{p.name}' for b in scenario.bodies for p in b.panels if p.hinge]
+    if not names:
+        return {}, None
+    panels = {'Plot!panel_angle': _plot('Hinged panel angles, rad (refuel/panels)', [
+        (f'{_topic(PANELS)}.position[{i}]', n) for i, n in enumerate(names)]),
+        'Plot!panel_torque': _plot('Hinge spring and damper torques, N·m (refuel/panels)', [
+            (f'{_topic(PANELS)}.effort[{i}]', n) for i, n in enumerate(names)])}
+    return panels, _column('Plot!panel_angle', 'Plot!panel_torque')
+
+
 def layout(scenario, torque_sources=None, status=OFFLINE_STATUS):
     """The layout dict for scenario; torque_sources: the refuel/torque/* names its runs
     publish (by default every source a scenario may have); status: the /diagnostics status
@@ -177,6 +189,10 @@ def layout(scenario, torque_sources=None, status=OFFLINE_STATUS):
     if gnc is not None:
         panels.update(gnc_panels)
         tabs.append({'title': 'GNC', 'layout': gnc})
+    structure_panels, structure = _structure_tab(scenario)
+    if structure is not None:
+        panels.update(structure_panels)
+        tabs.append({'title': 'Structure', 'layout': structure})
     tabs.append({'title': 'Diagnostics', 'layout': diagnostics})
     panels['Tab!main'] = {'activeTabIdx': 0, 'tabs': tabs}
     return {'configById': panels, 'globalVariables': {}, 'userNodes': {},

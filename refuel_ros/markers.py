@@ -127,9 +127,15 @@ class MarkerBuilder:
             out.update(xyz_fields(f'markers[{k}].pose.position', place(body.position)))
             out.update(_orientation(k, q))
             k += 1
+        hinged = 0
         for panel, q_panel in self.panels:
-            out.update(xyz_fields(f'markers[{k}].pose.position', place(panel.position)))
-            out.update(_orientation(k, _multiply(tr.quaternion.T, q_panel)))
+            q, where = tr.quaternion.T, place(panel.position)
+            if panel.hinge is not None:  # turned about its hinge by the sample's angle
+                turn, arm = _hinge_turn(panel, tr.panel_angle[:, hinged])
+                q, where = _multiply(q, turn), place(panel.hinge.root) + eci(arm)
+                hinged += 1
+            out.update(xyz_fields(f'markers[{k}].pose.position', where))
+            out.update(_orientation(k, _multiply(q, q_panel)))
             k += 1
         tanks = [place(tank.position) for tank in self.scenario.tanks]
         sizes = []
@@ -246,6 +252,18 @@ def _orientation(k, q):
     """Marker k's pose.orientation fields from scalar-first (4, N) quaternions."""
     return {f'markers[{k}].pose.orientation.{a}': q[i]
             for a, i in (('x', 1), ('y', 2), ('z', 3), ('w', 0))}
+
+
+def _hinge_turn(panel, angle):
+    """((4, N) scalar-first quaternions of the turn by angle (N,) rad about the panel's hinge
+    axis, (N, 3) its centroid's arm from the hinge root in stack axes)."""
+    e = np.array(panel.hinge.axis)
+    half = 0.5 * np.asarray(angle, dtype=float)
+    turn = np.vstack([np.cos(half), np.outer(e, np.sin(half))])
+    d = np.array(panel.position) - np.array(panel.hinge.root)
+    c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    arm = d * c + np.cross(e, d) * s + e * (e @ d) * (1.0 - c)
+    return turn, arm
 
 
 def _panel_quat(panel):

@@ -23,6 +23,7 @@ ANGULAR_MOMENTUM = 'refuel/angular_momentum'
 ENERGY = 'refuel/energy'
 SLOSH = 'refuel/slosh'
 WHEELS = 'refuel/wheels'
+PANELS = 'refuel/panels'
 WHEEL_CMD = 'refuel/wheel_cmd'
 THRUSTER_CMD = 'refuel/thruster_cmd'
 IMU = 'refuel/imu'
@@ -58,6 +59,7 @@ TYPES = {
     ENERGY: 'std_msgs/msg/Float64MultiArray',
     SLOSH: 'std_msgs/msg/Float64MultiArray',
     WHEELS: 'sensor_msgs/msg/JointState',
+    PANELS: 'sensor_msgs/msg/JointState',
     WHEEL_CMD: 'sensor_msgs/msg/JointState',
     THRUSTER_CMD: 'sensor_msgs/msg/JointState',
     IMU: 'sensor_msgs/msg/Imu',
@@ -69,6 +71,8 @@ TYPES = {
 WRENCH = 'geometry_msgs/msg/WrenchStamped'
 TRANSFER_LABELS = ('donor_fuel_kg', 'receiver_fuel_kg', 'flow_rate_kg_s', 'transferred_kg')
 ENERGY_LABELS = ('kinetic_energy_j', 'rotational_energy_j', 'slosh_potential_energy_j')
+# with hinged panels the third is every spring's: the slosh masses' and the hinges'
+SPRING_ENERGY_LABELS = ENERGY_LABELS[:2] + ('spring_potential_energy_j',)
 
 
 def torque_topic(source):
@@ -76,16 +80,19 @@ def torque_topic(source):
     return TORQUE_PREFIX + source
 
 
-def output_topics(torque_sources, slosh=False, wheels=False):
+def output_topics(torque_sources, slosh=False, wheels=False, panels=False):
     """{topic: type} of everything the simulator publishes every step, /clock included; slosh,
-    wheels: whether the scenario has slosh masses (refuel/slosh) and reaction wheels
-    (refuel/wheels). The sensors' topics are ``sensor_topics``."""
+    wheels, panels: whether the scenario has slosh masses (refuel/slosh), reaction wheels
+    (refuel/wheels) and hinged panels (refuel/panels). The sensors' topics are
+    ``sensor_topics``."""
     topics = {t: TYPES[t] for t in (ATTITUDE, ANGULAR_VELOCITY, EULER, MASS_PROPERTIES,
                                     TRANSFER, ODOMETRY, ANGULAR_MOMENTUM, ENERGY, CLOCK)}
     if slosh:
         topics[SLOSH] = TYPES[SLOSH]
     if wheels:
         topics[WHEELS] = TYPES[WHEELS]
+    if panels:
+        topics[PANELS] = TYPES[PANELS]
     topics.update({torque_topic(s): WRENCH for s in torque_sources})
     return topics
 
@@ -115,7 +122,7 @@ class MessageBuilder:
     """
 
     def __init__(self, types, donor_index, receiver_index, torque_sources, slosh_labels=(),
-                 wheel_names=()):
+                 wheel_names=(), panel_names=()):
         self.t = types
         self.donor = donor_index
         self.receiver = receiver_index
@@ -132,9 +139,10 @@ class MessageBuilder:
                 izz=0.0))
         self.transfer = self._labelled(TRANSFER_LABELS)
         self.momentum = self._stamped_vector('eci')
-        self.energy = self._labelled(ENERGY_LABELS)
+        self.energy = self._labelled(SPRING_ENERGY_LABELS if panel_names else ENERGY_LABELS)
         self.slosh = self._labelled(slosh_labels) if slosh_labels else None
         self.wheels = self._joints(wheel_names) if wheel_names else None
+        self.panels = self._joints(panel_names) if panel_names else None
         self.wrenches = {s: t[WRENCH](header=self._header('stack_com'),
                                       wrench=t['geometry_msgs/msg/Wrench'](
                                           force=self._vector(), torque=self._vector()))
@@ -169,8 +177,9 @@ class MessageBuilder:
             data=np.zeros(n))
 
     def _joints(self, names):
-        """JointState of the named wheels: rotor angle, speed relative to the body, motor
-        torque. (Every array filled: rclpy pads a message with an empty float64 array.)"""
+        """JointState of the named wheels (rotor angle, speed relative to the body, motor
+        torque) or hinged panels (angle, rate, the hinge spring and damper's torque). (Every
+        array filled: rclpy pads a message with an empty float64 array.)"""
         n = len(names)
         return self.t['sensor_msgs/msg/JointState'](
             header=self._header('stack'), name=list(names), position=np.zeros(n),
@@ -298,6 +307,11 @@ class MessageBuilder:
             self.wheels.velocity = np.array(sample.wheel_speed, dtype=np.float64)
             self.wheels.effort = np.array(sample.wheel_torque, dtype=np.float64)
             out.append((WHEELS, self.wheels))
+        if self.panels is not None:
+            self.panels.position = np.array(sample.panel_angle, dtype=np.float64)
+            self.panels.velocity = np.array(sample.panel_rate, dtype=np.float64)
+            self.panels.effort = np.array(sample.panel_torque, dtype=np.float64)
+            out.append((PANELS, self.panels))
         return out
 
     def _fill_inertia(self, sample):
@@ -379,13 +393,14 @@ def message_columns(tr, donor, receiver, unwrap=None):
         (tr.kinetic_energy, tr.rotational_energy, tr.potential_energy))}))
     if tr.slosh_labels:
         out.append((SLOSH, {f'data[{i}]': tr.slosh[:, i] for i in range(len(tr.slosh_labels))}))
-    if tr.wheel_names:
-        n = len(tr.wheel_names)
-        columns = {**stamp}
-        for field, values in (('position', tr.wheel_angle), ('velocity', tr.wheel_speed),
-                              ('effort', tr.wheel_torque)):
-            columns.update({f'{field}[{i}]': values[:, i] for i in range(n)})
-        out.append((WHEELS, columns))
+    for topic, names, arrays in (
+            (WHEELS, tr.wheel_names, (tr.wheel_angle, tr.wheel_speed, tr.wheel_torque)),
+            (PANELS, tr.panel_names, (tr.panel_angle, tr.panel_rate, tr.panel_torque))):
+        if names:
+            columns = {**stamp}
+            for field, values in zip(('position', 'velocity', 'effort'), arrays):
+                columns.update({f'{field}[{i}]': values[:, i] for i in range(len(names))})
+            out.append((topic, columns))
     return out
 
 

@@ -116,8 +116,9 @@ def resimulate(path):
     sources = tuple(sim.sample().torques)
     builder = MessageBuilder(msgtypes.message_classes(), scenario.tank_index(tr.source),
                              scenario.tank_index(tr.target), sources, sim.slosh_labels,
-                             sim.wheel_names)
-    suffixes = list(output_topics(sources, bool(sim.slosh_labels), bool(sim.wheel_names)))
+                             sim.wheel_names, sim.panel_names)
+    suffixes = list(output_topics(sources, bool(sim.slosh_labels), bool(sim.wheel_names),
+                                  bool(sim.panel_names)))
     suffixes += list(sensor_topics(scenario.sensors)) + list(INPUTS)
     pending = []  # recorded inputs not yet applied: (t_ns, name, message)
     if meta.get('generator') == 'sim_node':

@@ -26,7 +26,8 @@ class Harness:
         self.received = {}
         types = RclpyTypes()
         sources = ('mass_flow', 'control', 'thrusters', 'jet_damping') + SOURCES + ('total',)
-        topics = dict(output_topics(sources, slosh=True, wheels=True), **SENSOR_TOPICS)
+        topics = dict(output_topics(sources, slosh=True, wheels=True, panels=True),
+                      **SENSOR_TOPICS)
         for topic, msgtype in topics.items():
             self._listen(topic, types[msgtype])
         self._listen('/diagnostics', types['diagnostic_msgs/msg/DiagnosticArray'])

@@ -105,21 +105,22 @@ def run_figures(arrays):
 
 
 def _momentum_figures(arrays):
-    """Total angular momentum and energy (issue 10), the slosh masses and the reaction wheels
-    when there are."""
+    """Total angular momentum and energy (issue 10), the slosh masses, the reaction wheels and
+    the hinged panels when there are."""
     out = []
     momentum, energy = find(arrays, 'refuel/angular_momentum'), find(arrays, 'refuel/energy')
     if momentum is not None and energy is not None:
         h = momentum.fields['vector']
         e = energy.fields['data']
+        springs = ('kinetic + springs' if 'spring_potential_energy_j' in (energy.labels or ())
+                   else 'kinetic + slosh springs')
         out.append(Figure('momentum_energy', 'Total angular momentum about the COM (eci) and '
                           'energy', [
                               Panel('H (N·m·s)', [Series(f'H{a}', momentum.t, h[:, i])
                                                   for i, a in enumerate('xyz')]),
                               Panel('|H| (N·m·s)', [Series('|H|', momentum.t,
                                                            np.linalg.norm(h, axis=1))]),
-                              Panel('energy (J)', [Series('kinetic + slosh springs', energy.t,
-                                                          e[:, 0] + e[:, 2]),
+                              Panel('energy (J)', [Series(springs, energy.t, e[:, 0] + e[:, 2]),
                                                    Series('½ ωᵀIω', energy.t, e[:, 1])])]))
     slosh = find(arrays, 'refuel/slosh')
     if slosh is not None and slosh.labels:
@@ -137,6 +138,13 @@ def _momentum_figures(arrays):
             Panel(title, [Series(name, wheels.t, wheels.fields[key][:, i])
                           for i, name in enumerate(wheels.labels)])
             for title, key in (('speed (rad/s)', 'velocity'), ('motor torque (N·m)', 'effort'))]))
+    panels = find(arrays, 'refuel/panels')
+    if panels is not None and panels.labels:
+        out.append(Figure('panels', 'Hinged panels: angle about the hinge, rate, hinge torque', [
+            Panel(title, [Series(name, panels.t, panels.fields[key][:, i])
+                          for i, name in enumerate(panels.labels)])
+            for title, key in (('angle (rad)', 'position'), ('rate (rad/s)', 'velocity'),
+                               ('spring and damper torque (N·m)', 'effort'))]))
     return out
 
 

@@ -34,6 +34,9 @@ in_shadow         fraction of the Sun hidden by the Earth: 0 or 1 with the cylin
 wheel_speed       rad/s, each reaction wheel's speed relative to the body (``wheel_names``)
 wheel_angle       rad, each rotor's angle relative to the body, wrapped to [−π, π]
 wheel_torque      N·m, the motor torque each wheel's drive applies (after its limits)
+panel_angle       rad, each hinged panel's angle about its hinge axis (``panel_names``)
+panel_rate        rad/s, its rate relative to the body
+panel_torque      N·m, the hinge spring and damper's torque on the panel, about the axis
 """
 from dataclasses import dataclass
 
@@ -42,9 +45,11 @@ import numpy as np
 _ARRAYS = ('t', 'quaternion', 'omega', 'euler_321', 'mass', 'com', 'inertia', 'fuel',
            'flow_rate', 'transferred', 'angular_momentum', 'rotational_energy',
            'kinetic_energy', 'potential_energy', 'line_momentum', 'slosh', 'position',
-           'velocity', 'in_shadow', 'wheel_speed', 'wheel_angle', 'wheel_torque')
-_PER_ITEM = ('slosh', 'wheel_speed', 'wheel_angle', 'wheel_torque')  # (N, k), k per scenario
-_LABELS = ('tank_names', 'euler_frame', 'slosh_labels', 'wheel_names')
+           'velocity', 'in_shadow', 'wheel_speed', 'wheel_angle', 'wheel_torque',
+           'panel_angle', 'panel_rate', 'panel_torque')
+_PER_ITEM = ('slosh', 'wheel_speed', 'wheel_angle', 'wheel_torque', 'panel_angle',
+             'panel_rate', 'panel_torque')  # (N, k), k per scenario
+_LABELS = ('tank_names', 'euler_frame', 'slosh_labels', 'wheel_names', 'panel_names')
 _MAPS = ('torques', 'forces')
 
 
@@ -80,6 +85,10 @@ class Sample:
     wheel_angle: tuple = ()
     wheel_torque: tuple = ()
     wheel_names: tuple = ()
+    panel_angle: tuple = ()
+    panel_rate: tuple = ()
+    panel_torque: tuple = ()
+    panel_names: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -115,6 +124,10 @@ class Trajectory:
     wheel_angle: np.ndarray = None
     wheel_torque: np.ndarray = None
     wheel_names: tuple = ()
+    panel_angle: np.ndarray = None
+    panel_rate: np.ndarray = None
+    panel_torque: np.ndarray = None
+    panel_names: tuple = ()
 
     def __len__(self):
         return len(self.t)

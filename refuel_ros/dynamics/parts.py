@@ -99,6 +99,8 @@ class StatePart:
     the part's model, or None; ``drawn(y)`` -> [(tank index, kg)] the part took out of the
     stack (an open system: propellant expelled); ``com_accel(inst, y, ydot)`` -> the part of
     c̈ (m/s², stack axes) its accelerations make (for the accelerometer), None for none;
+    ``turned(y)`` -> {plate owner: (R rows, pivot m)}: plates the part has turned (a hinged
+    panel's), for the environment;
     ``mode()`` / ``set_mode(m)``: a discrete state outside y (which thrusters fire, the
     wheels' held command), saved with each sample so that outputs are computed later in the
     mode they had.
@@ -151,6 +153,9 @@ class StatePart:
     def com_accel(self, inst, y, ydot):
         return None  # or a 3-tuple
 
+    def turned(self, y):
+        return {}
+
     def mode(self):
         return ()
 
@@ -194,7 +199,8 @@ class Coupling:
         self._doing = {name: tuple((e, a, b) for e, a, b in zip(
             self.effectors, self.offsets, self.offsets[1:])
             if getattr(type(e), name) is not getattr(StatePart, name))
-            for name in ('loads', 'plumes', 'energy', 'problem', 'drawn', 'com_accel')}
+            for name in ('loads', 'plumes', 'energy', 'problem', 'drawn', 'com_accel',
+                         'turned')}
 
     def split(self, y):
         return [y[a:b] for a, b in zip(self.offsets, self.offsets[1:])]
@@ -250,6 +256,13 @@ class Coupling:
     def drawn(self, y):
         """[(tank index, kg)] taken out of the stack by the parts."""
         return [d for e, a, b in self._doing['drawn'] for d in e.drawn(y[a:b])]
+
+    def turned(self, y):
+        """{plate owner: (R rows, pivot)} of every plate the parts turned; None for none."""
+        out = {}
+        for e, a, b in self._doing['turned']:
+            out.update(e.turned(y[a:b]))
+        return out or None
 
     def mode(self):
         return tuple(e.mode() for e in self.effectors)

@@ -47,6 +47,13 @@ def panel_inertia(panel):
     return m * (b * b * np.outer(u, u) + a * a * np.outer(v, v) + (a * a + b * b) * np.outer(n, n))
 
 
+def hinged_panels(scenario):
+    """(panels with a hinge, their central inertias at θ = 0, names '<body>.<panel>')."""
+    found = [(b, p) for b in scenario.bodies for p in b.panels if p.hinge is not None]
+    return ([p for _, p in found], [panel_inertia(p) for _, p in found],
+            [f'{b.name}.{p.name}' for b, p in found])
+
+
 def transfer_path(scenario):
     """Waypoints (k, 3) m of the line, from the donor's centroid to the receiver's."""
     tr = scenario.transfer
@@ -107,6 +114,24 @@ def slosh_step_problem(scenario, dt):
 
 
 SLOSH_STEPS_MIN = 20  # fixed steps per slosh period below which a run is warned
+
+
+def hinge_step_problem(scenario, dt):
+    """Why fixed steps of dt (s) cannot follow the scenario's stiffest hinged panel, or None:
+    its held-base frequency (the free stack's is higher still) wants SLOSH_STEPS_MIN steps
+    per period, as slosh does."""
+    from .hinged_panels import fixed_base_frequency
+    panels, inertias, names = hinged_panels(scenario)
+    modes = [(fixed_base_frequency(p, j), n) for p, j, n in zip(panels, inertias, names)]
+    if not modes:
+        return None
+    fastest, name = max(modes)
+    if fastest * dt * SLOSH_STEPS_MIN <= 1.0:
+        return None
+    return (f'hinged panel {name!r} at {fastest:.3g} Hz (held base; free, higher) gets '
+            f'{1.0 / (fastest * dt):.1f} steps per period with steps of {dt:g} s: RK4 needs at '
+            f'least {SLOSH_STEPS_MIN} for a faithful swing; use steps of '
+            f'{1.0 / (SLOSH_STEPS_MIN * fastest):.3g} s or less')
 
 
 def slosh_labels(scenario):

@@ -137,6 +137,26 @@ def body_facets(bodies):
     return tuple(Facet(*p) for p in plates if p[0] > 1e-12)
 
 
+def turned_facets(facets, turned):
+    """facets with the plates of each owner in turned ({owner: (R rows, pivot)}) turned by R
+    about pivot (m, stack): a hinged panel's plates where the panel is now."""
+    out = []
+    for f in facets:
+        move = turned.get(f.body)
+        if move is None:
+            out.append(f)
+            continue
+        (a, b, c), pivot = move
+        n, (px, py, pz) = f.normal, pivot
+        x, y, z = f.centroid[0] - px, f.centroid[1] - py, f.centroid[2] - pz
+        out.append(Facet(f.area, (a[0] * n[0] + a[1] * n[1] + a[2] * n[2],
+                                  b[0] * n[0] + b[1] * n[1] + b[2] * n[2],
+                                  c[0] * n[0] + c[1] * n[1] + c[2] * n[2]),
+                         (px + a[0] * x + a[1] * y + a[2] * z, py + b[0] * x + b[1] * y + b[2] * z,
+                          pz + c[0] * x + c[1] * y + c[2] * z), f.body, f.specular, f.diffuse))
+    return tuple(out)
+
+
 def _remove_contact(plates):
     for i, a in enumerate(plates):
         for b in plates[i + 1:]:

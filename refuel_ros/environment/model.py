@@ -13,7 +13,7 @@ import numpy as np
 
 from .atmosphere import density
 from .drag import drag_force_torque
-from .facets import FacetTable, body_facets
+from .facets import FacetTable, body_facets, turned_facets
 from .gravity_gradient import gravity_gradient_torque
 from .orbit import MU_EARTH, OMEGA_EARTH, R_EARTH
 from .magnetic import dipole_axis_eci, dipole_field, magnetic_torque
@@ -94,15 +94,19 @@ class Environment:
         """'umbra entry', 'penumbra exit', ... for a crossing of boundary."""
         return f'{boundary} {"exit" if sunlit_side else "entry"}'
 
-    def evaluate(self, t, r, v, r_nb, inertia, com, plumes=()):
+    def evaluate(self, t, r, v, r_nb, inertia, com, plumes=(), turned=None):
         """({source: force N}, {source: torque N·m}, shadow) in stack axes; shadow is the
         fraction of the Sun hidden by the Earth (0 sunlit, 1 umbra).
 
         t: sim s; r, v: COM position and velocity (m, m/s, eci); r_nb: rows of R_{eci<-stack};
         inertia: rows of I_C (kg·m², stack axes); com: m in stack coordinates; plumes: RCS
-        thrusters firing now, whose plumes impinge on the other bodies (with ``plume``).
+        thrusters firing now, whose plumes impinge on the other bodies (with ``plume``);
+        turned: {plate owner: (R rows, pivot)} of the plates that moved (hinged panels).
         """
         forces, torques = {}, {}
+        facets, plates = self.facets, self.plates
+        if turned:
+            facets = plates = turned_facets(self.facets, turned)
         shadow = 0.0
         if 'gravity_gradient' in self.sources:
             forces['gravity_gradient'] = ZERO
@@ -112,7 +116,7 @@ class Environment:
             altitude = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) - R_EARTH
             wind = (v[0] + OMEGA_EARTH * r[1], v[1] - OMEGA_EARTH * r[0], v[2])  # v − ω_E × r
             forces['drag'], torques['drag'] = drag_force_torque(
-                density(altitude), _to_body(r_nb, wind), self.plates, com,
+                density(altitude), _to_body(r_nb, wind), plates, com,
                 drag_coefficient(self.cd, self.cd_model, altitude))
         if 'srp' in self.sources:
             sun, distance = sun_position(self.epoch_jd + t / 86400.0)
@@ -126,12 +130,12 @@ class Environment:
             ratio = AU / length
             pressure = lit * SOLAR_PRESSURE_1AU * (ratio * ratio)
             forces['srp'], torques['srp'] = srp_force_torque(
-                pressure, _to_body(r_nb, tuple(c / length for c in to_sun)), self.plates, com)
+                pressure, _to_body(r_nb, tuple(c / length for c in to_sun)), plates, com)
         if 'plume' in self.sources:
             forces['plume'], torques['plume'] = plume_force_torque(t, self.thrusters,
-                                                                   self.facets, com)
+                                                                   facets, com)
             if plumes:
-                f, tau = impingement_force_torque(plumes, self.facets, com)
+                f, tau = impingement_force_torque(plumes, facets, com)
                 forces['plume'], torques['plume'] = add(forces['plume'], f), add(
                     torques['plume'], tau)
         if 'magnetic' in self.sources:

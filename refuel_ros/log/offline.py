@@ -57,9 +57,9 @@ def write_trajectory(path, trajectory, scenario, progress=None, events=(),
     donor, receiver = scenario.tank_index(tr.source), scenario.tank_index(tr.target)
     builder = MessageBuilder(types.message_classes(), donor, receiver,
                              tuple(trajectory.torques), trajectory.slosh_labels,
-                             trajectory.wheel_names)
+                             trajectory.wheel_names, trajectory.panel_names)
     topics = output_topics(trajectory.torques, bool(trajectory.slosh_labels),
-                           bool(trajectory.wheel_names))
+                           bool(trajectory.wheel_names), bool(trajectory.panel_names))
     sensors = sensor_topics(scenario.sensors)
     suite = SensorSuite(scenario.sensors)
     pending = list(readings)

@@ -21,7 +21,7 @@ from ..actuators.thrusters import step_problem as thruster_step_problem
 from ..actuators.wheels import step_problem as wheel_step_problem
 from ..commands import Commands
 from ..control.effort import Effort
-from ..dynamics.stack import slosh_step_problem
+from ..dynamics.stack import hinge_step_problem, slosh_step_problem
 from ..errors import fold
 from ..markers import MarkerBuilder
 from ..messages import MessageBuilder
@@ -75,7 +75,8 @@ class SimNode(Node):
         tr = self.scenario.transfer
         builder = MessageBuilder(self.types, self.scenario.tank_index(tr.source),
                                  self.scenario.tank_index(tr.target), self.torque_sources,
-                                 self.slosh_labels, self.sim.wheel_names)
+                                 self.slosh_labels, self.sim.wheel_names,
+                                 self.sim.panel_names)
         self.recording = RecordingSlot(
             self, p['record'], self.scenario, rate_hz=p['rate_hz'], lockstep=p['lockstep'],
             integrator=f'RK4 dt={1.0 / p["rate_hz"]:g}',
@@ -105,6 +106,7 @@ class SimNode(Node):
 
     def _warn_about_the_step(self, rate_hz):
         for problem in (slosh_step_problem(self.scenario, self.dt),
+                        hinge_step_problem(self.scenario, self.dt),
                         wheel_step_problem(self.scenario.wheels, self.dt)):
             if problem:
                 self.get_logger().warning(f'{problem} (raise rate_hz)')

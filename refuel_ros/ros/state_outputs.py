@@ -75,7 +75,7 @@ class StateOutputs:
     def _topics(self):
         node = self.node
         topics = output_topics(node.torque_sources, bool(node.slosh_labels),
-                               bool(node.sim.wheel_names))
+                               bool(node.sim.wheel_names), bool(node.sim.panel_names))
         topics.update(sensor_topics(node.scenario.sensors))
         return topics
 

@@ -9,10 +9,10 @@ from ..errors import ScenarioError
 from .builtin import builtin_names, load_scenario, read_text_file, scenario_dir
 from .loader import parse_scenario, scenario_data, scenario_from_dict
 from .model import (
-    DEFAULT_SCENARIO, Attitude, Body, Environment, Imu, Orbit, Panel, RcsThruster, Scenario,
-    Sensors, Shape, SloshSpec, StarTracker, Tank, Thruster, Transfer, Wheel)
+    DEFAULT_SCENARIO, Attitude, Body, Environment, Hinge, Imu, Orbit, Panel, RcsThruster,
+    Scenario, Sensors, Shape, SloshSpec, StarTracker, Tank, Thruster, Transfer, Wheel)
 
-__all__ = ['Attitude', 'Body', 'DEFAULT_SCENARIO', 'Environment', 'Imu', 'Orbit', 'Panel',
+__all__ = ['Attitude', 'Body', 'DEFAULT_SCENARIO', 'Environment', 'Hinge', 'Imu', 'Orbit', 'Panel',
            'RcsThruster', 'Scenario', 'ScenarioError', 'Sensors', 'Shape', 'SloshSpec',
            'StarTracker', 'Tank', 'Thruster', 'Transfer', 'Wheel', 'builtin_names',
            'load_scenario', 'parse_scenario', 'read_text_file', 'scenario_data',

@@ -6,7 +6,7 @@ import numpy as np
 from ..dynamics.rotation import euler321_to_matrix, quat_to_matrix
 from . import spec
 from .fields import AREA_PER_MASS_MAX, LENGTH_MAX, MASS_RANGE, REQUIRED, Section, SIZE_MIN, show
-from .model import AXES, Body, Panel, Shape, SHAPES
+from .model import AXES, Body, Hinge, Panel, Shape, SHAPES
 
 SIZE = dict(low=SIZE_MIN, high=LENGTH_MAX, unit='m')
 MASS = dict(low=MASS_RANGE[0], high=MASS_RANGE[1], unit='kg')
@@ -31,6 +31,17 @@ ORIENTATION = spec.Block({
 }, optional=True, rules=({'oneOf': [spec.present('euler_321_deg'),
                                     spec.present('quaternion_wxyz')]},),
     doc='shape axes -> stack axes: exactly one of euler_321_deg or quaternion_wxyz')
+HINGE_ANGLE_MAX = math.pi / 2  # rad: a panel turned further would fold into its body
+HINGE = spec.Block({
+    'axis': spec.direction(doc='the hinge line (stack axes), along side a or side b; it runs '
+                           "along the panel's root edge, the one nearer its body's centroid"),
+    'stiffness': spec.number(low=0.0, low_open=True, high=1e9, unit='N·m/rad'),
+    'damping': spec.number(0.0, low=0.0, high=1e9, unit='N·m·s/rad'),
+    'angle0': spec.number(0.0, low=-HINGE_ANGLE_MAX, high=HINGE_ANGLE_MAX, unit='rad',
+                          doc='rad at t = 0, right-handed about the axis'),
+    'rate0': spec.number(0.0, low=-10.0, high=10.0, unit='rad/s'),
+}, optional=True, doc='a rigid panel turning on a torsional spring and damper about its root '
+   'edge (docs/physics.md, hinged panels)')
 PANEL = spec.Block({
     'name': spec.name(),
     'size': spec.raw(spec.numbers(2, SIZE_MIN, LENGTH_MAX), doc='[a, b] (m)'),
@@ -39,6 +50,7 @@ PANEL = spec.Block({
     'mass': spec.number(**MASS),
     'optical': OPTICAL,
     'position': spec.vector(doc='centroid (m, stack)'),
+    'hinge': HINGE,
 })
 BODY = spec.Block({
     'name': spec.name(),
@@ -84,7 +96,8 @@ def read_bodies(top):
         specular, diffuse = read_optical(sec.section('optical', {}))
         inertia = read_inertia(sec) if 'inertia' in sec.data else sec.get('inertia')
         orientation = read_orientation(sec.section('orientation', None))
-        panels = tuple(read_panel(p) for p in sec.items('panels')) if 'panels' in sec.data else ()
+        panels = tuple(read_panel(p, position) for p in sec.items('panels')) \
+            if 'panels' in sec.data else ()
         sec.raw('panels', None)
         names = [p.name for p in panels]
         if len(set(names)) != len(names):
@@ -154,7 +167,7 @@ def unit_vector(sec, key, default=REQUIRED):
     return tuple(c / length for c in v)
 
 
-def read_panel(sec):
+def read_panel(sec, body_position=(0.0, 0.0, 0.0)):
     name = sec.get('name')
     size = sec.get('size')
     if not isinstance(size, list) or len(size) != 2:
@@ -173,10 +186,37 @@ def read_panel(sec):
         sec.fail(f'{size[0] * size[1]:.3g} m² for {mass:g} kg is more than '
                  f'{AREA_PER_MASS_MAX:g} m²/kg', 'mass')
     specular, diffuse = read_optical(sec.section('optical', {'specular': 0.05, 'diffuse': 0.2}))
-    panel = Panel(name, size, sec.get('position'), normal,
-                  tuple((axis / np.linalg.norm(axis)).tolist()), mass, specular, diffuse)
+    axis = tuple((axis / np.linalg.norm(axis)).tolist())
+    position = sec.get('position')
+    hinge = read_hinge(sec.section('hinge', None), size, position, normal, axis, body_position)
+    panel = Panel(name, size, position, normal, axis, mass, specular, diffuse, hinge)
     sec.done()
     return panel
+
+
+def read_hinge(sec, size, position, normal, side_a, body_position):
+    """panels[].hinge: the hinge line must run along a side; its root edge is the one of the
+    two edges along it nearer the body's centroid."""
+    if sec is None:
+        return None
+    axis = np.array(unit_vector(sec, 'axis'))
+    side_b = np.cross(normal, side_a)
+    along_a, along_b = abs(np.dot(axis, side_a)), abs(np.dot(axis, side_b))
+    if max(along_a, along_b) < 1.0 - 1e-6:
+        sec.fail(f'must run along side a {list(side_a)} or side b {list(side_b.tolist())} of '
+                 f'the panel, got {[round(float(c), 6) for c in axis]}', 'axis')
+    across = side_b if along_a > along_b else np.array(side_a)
+    half = 0.5 * (size[1] if along_a > along_b else size[0])
+    edges = [np.array(position) + s * half * across for s in (1.0, -1.0)]
+    far = [float(np.linalg.norm(e - np.array(body_position))) for e in edges]
+    if abs(far[0] - far[1]) < 1e-9 * max(1.0, max(far)):
+        sec.fail("both edges along the hinge are as near the body's centroid: move the panel "
+                 'off its body, so that one edge is its root', 'axis')
+    root = edges[int(far[1] < far[0])]
+    hinge = Hinge(tuple(axis.tolist()), sec.get('stiffness'), sec.get('damping'),
+                  sec.get('angle0'), sec.get('rate0'), tuple(root.tolist()))
+    sec.done()
+    return hinge
 
 
 def largest_face(shape):

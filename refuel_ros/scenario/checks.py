@@ -27,6 +27,21 @@ def check_inertia(scenario, source):
                 'all mass lies on one line; give the bodies a box or cylinder shape')
 
 
+def check_parts(scenario, source):
+    """Parts that do not yet go together. Hinged panels and slosh masses both move the COM,
+    and parts couple only through ω̇ (dynamics/parts.py): their translation through the COM
+    would be missed. The panels' İ assumes a constant mass, which a burn breaks."""
+    hinged = [f'{b.name}.{p.name}' for b in scenario.bodies for p in b.panels if p.hinge]
+    if not hinged:
+        return
+    if any(t.slosh is not None for t in scenario.tanks):
+        raise ScenarioError(f'{source}: bodies: hinged panels ({", ".join(hinged)}) with slosh '
+                            'masses in one scenario are not supported yet')
+    if scenario.rcs:
+        raise ScenarioError(f'{source}: bodies: hinged panels ({", ".join(hinged)}) with RCS '
+                            'thrusters (actuators.thrusters) are not supported yet')
+
+
 def check_wheels(scenario, inertia, x, source):
     """The wheels' spin inertia is part of the bodies' inertia: I_C − Σ J e eᵀ (the stack
     with its wheels' rotors free) must stay positive definite."""

@@ -7,7 +7,7 @@ from ..errors import ScenarioError
 from . import spec
 from .actuators import ACTUATORS, read_actuators
 from .bodies import BODY, read_bodies
-from .checks import check_inertia
+from .checks import check_inertia, check_parts
 from .environment import ENVIRONMENT, THRUSTER, read_environment, read_thrusters
 from .fields import FILE_MAX_BYTES, NODES_MAX, Section, SHOW_CHARS, show
 from .model import Scenario, VERSION
@@ -118,6 +118,7 @@ def scenario_from_dict(data, source='<scenario>', text=None):
     scenario = Scenario(name, description.strip(), bodies, tanks, transfer, orbit, attitude,
                         environment, thrusters, source, text, wheels, sensors, rcs)
     check_inertia(scenario, source)
+    check_parts(scenario, source)
     return scenario
 
 

@@ -26,10 +26,25 @@ class Shape:
 
 
 @dataclass(frozen=True)
+class Hinge:
+    """A panel's hinge on its root edge: unit axis (stack axes, along a side of the panel),
+    torsional stiffness (N·m/rad) and damping (N·m·s/rad), angle (rad) and rate (rad/s) at
+    t = 0; root: a point of the hinge line (m, stack), the middle of the root edge."""
+
+    axis: tuple
+    stiffness: float
+    damping: float
+    angle0: float
+    rate0: float
+    root: tuple
+
+
+@dataclass(frozen=True)
 class Panel:
     """A flat appendage (solar array, antenna): sides a along ``axis`` and b across it (m),
     centroid (m, stack), unit normal of its front face and unit axis (stack axes), mass (kg)
-    and optical fractions of both faces."""
+    and optical fractions of both faces; hinge: None for a rigid panel (docs/physics.md,
+    hinged panels)."""
 
     name: str
     size: tuple
@@ -39,6 +54,7 @@ class Panel:
     mass: float
     specular: float = 0.05
     diffuse: float = 0.2
+    hinge: Hinge = None
 
 
 @dataclass(frozen=True)

@@ -63,7 +63,8 @@ class Stack:
     rhs.derivative, the environment and the effort read of a Simulator, and nothing else."""
 
     _fast = True
-    _coupling = Coupling(())  # no parts: no plumes, no loads
+    _coupling = Coupling(())  # no parts: no plumes, no loads, no plates turned
+    _eff = 8  # where the parts' states would start
     wheels = rcs = None  # what control/effort.py asks of a closed loop's actuators
 
     def __init__(self, sims):

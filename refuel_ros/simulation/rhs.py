@@ -82,7 +82,8 @@ def environment(sim, t, state, r_nb, inertia_rows, com, mass=None, push=ZERO):
     mass: what the stack weighs now (kg)."""
     r, v = state[8:11], state[11:14]
     forces, torques, _ = sim.environment.evaluate(t, r, v, r_nb, inertia_rows, com,
-                                                  plumes(sim))
+                                                  plumes(sim),
+                                                  sim._coupling.turned(state[sim._eff:]))
     torque, force = sim.control_torque, push
     for name in torques:
         torque = tuple(a + b for a, b in zip(torque, torques[name]))

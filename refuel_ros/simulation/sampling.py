@@ -116,7 +116,8 @@ def sample_of(sim, t, state, rate, control):
     if sim.environment is not None:
         position, velocity = tuple(state[8:11]), tuple(state[11:14])
         env_forces, env_torques, shadow = sim.environment.evaluate(
-            t, position, velocity, r_nb, inertia, com, rhs.plumes(sim))
+            t, position, velocity, r_nb, inertia, com, rhs.plumes(sim),
+            sim._coupling.turned(y))
         torques.update(env_torques)
         forces.update(env_forces)
         r_frame = transpose_times(lvlh_rows(position, velocity), r_nb)

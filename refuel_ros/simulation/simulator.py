@@ -26,12 +26,14 @@ from ..actuators.thrusters import Thrusters
 from ..actuators.wheels import ReactionWheels
 from ..dynamics.eom import InertiaPolynomial
 from ..dynamics.flow import FlowSchedule
+from ..dynamics.hinged_panels import HingedPanels
 from ..dynamics.line import TransferLine
 from ..dynamics.mass import TransferInertia
 from ..dynamics.parts import Coupling
 from ..dynamics.rotation import euler321_to_matrix, matrix_to_quat
 from ..dynamics.slosh import Slosh
-from ..dynamics.stack import FlowLimits, mass_model, slosh_labels, slosh_masses, transfer_path
+from ..dynamics.stack import (
+    FlowLimits, hinged_panels, mass_model, slosh_labels, slosh_masses, transfer_path)
 from ..dynamics.vec import ZERO, cross
 from ..environment.model import Environment
 from ..environment.orbit import elements_to_state, lvlh_to_eci
@@ -94,7 +96,11 @@ class Simulator:
         self.wheels = ReactionWheels(scenario.wheels) if scenario.wheels else None
         self.wheel_names = self.wheels.names if self.wheels else ()
         self.rcs_names = self.rcs.names if self.rcs else ()
-        return tuple(p for p in (self.rcs, self.slosh, self.line, self.wheels) if p)
+        self.panels = HingedPanels(*hinged_panels(scenario)) if hinged_panels(scenario)[0] \
+            else None  # after slosh: its adjust builds İ afresh, the panels' adds to it
+        self.panel_names = self.panels.names if self.panels else ()
+        return tuple(p for p in (self.rcs, self.slosh, self.panels, self.line, self.wheels)
+                     if p)
 
     # ----------------------------------------------------------------------------- state
 
