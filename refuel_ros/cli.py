@@ -123,6 +123,8 @@ def cmd_scenario_check(args):
              f'{sc.transfer.rate:g} kg/s', 'in orbit' if sc.orbit else 'no orbit']
     parts += [f'{len(sc.wheels)} wheels'] if sc.wheels else []
     parts += [f'{len(sc.rcs)} RCS thrusters'] if sc.rcs else []
+    hinged = sum(p.hinge is not None for b in sc.bodies for p in b.panels)
+    parts += [f'{hinged} hinged panels'] if hinged else []
     print(f'{sc.source}: valid: {sc.name} ({", ".join(parts)})')
     return 0
 

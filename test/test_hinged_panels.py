@@ -182,6 +182,14 @@ def test_angular_momentum_is_constant_with_the_panels_moving_and_propellant_flow
     assert tr.transferred[-1] == pytest.approx(80.0)
     assert np.ptp(tr.panel_angle, axis=0).min() > 0.05
     assert np.ptp(tr.com, axis=0).max() > 0.05  # the COM slid under the panels
+    assert sim.line is not None  # the line carries momentum once the COM leaves it
+
+
+def test_without_flow_the_swing_is_no_mass_flow_torque():
+    sim = Simulator(_scenario([WING, FLAP], rate=0.0))
+    tr = sim.advance(5.0, 0.5)
+    assert np.abs(tr.panel_rate).max() > 0.1
+    np.testing.assert_array_equal(tr.torques['mass_flow'], 0.0)
 
 
 def _simpson(y, dt):
@@ -234,30 +242,90 @@ def test_the_missions_flexible_wings_bend_near_half_a_hertz():
     assert 0.5 < frequency < 0.55
 
 
+def _frequency(t, y):
+    k = np.flatnonzero(np.signbit(y[1:]) != np.signbit(y[:-1]))
+    crossings = t[k] - y[k] * (t[k + 1] - t[k]) / (y[k + 1] - y[k])
+    return 0.5 / np.mean(np.diff(crossings))
+
+
+def test_the_free_stack_frequency_that_sets_the_step_warning_is_the_one_the_run_shows():
+    """A 10 kg hub carrying a 50 kg wing: the wing swings at 16 times its held-base frequency;
+    hinge_modes predicts the measured one (1e-3), and that frequency sets the step warning."""
+    from refuel_ros.dynamics.stack import hinge_modes, hinge_step_problem
+    data = _data([])
+    data['bodies'] = [{'name': 'a', 'mass': 5.0, 'shape': {'type': 'box', 'size': [0.5] * 3},
+                       'position': [-0.25, 0, 0]},
+                      {'name': 'b', 'mass': 5.0, 'shape': {'type': 'box', 'size': [0.5] * 3},
+                       'position': [0.25, 0, 0], 'panels': [
+                           {'name': 'wing', 'size': [1.0, 4.0], 'axis': [1, 0, 0],
+                            'normal': [0, 0, 1], 'position': [0.25, 2.3, 0.0], 'mass': 50.0,
+                            'hinge': {'axis': [1, 0, 0], 'stiffness': 3000.0,
+                                      'angle0': 1e-4}}]}]
+    data['tanks'] = [{'name': 'donor', 'body': 'a', 'position': [-0.25, 0, 0], 'capacity': 10.0,
+                      'fuel': 5.0},
+                     {'name': 'receiver', 'body': 'b', 'position': [0.25, 0, 0],
+                      'capacity': 10.0, 'fuel': 0.0}]
+    data['attitude']['angular_velocity'] = [0.0, 0.0, 0.0]
+    scenario = scenario_from_dict(data)
+    held = math.sqrt(3000.0 / (50.0 * 16.0 / 3.0)) / (2.0 * math.pi)
+    (_, predicted, _), = hinge_modes(scenario)
+    tr = Simulator(scenario).advance(2.0, 0.001, rtol=1e-12, atol=1e-16)
+    assert predicted == pytest.approx(_frequency(tr.t, tr.panel_angle[:, 0]), rel=1e-3)
+    assert predicted > 10.0 * held
+    warned = hinge_step_problem(scenario, 0.02)
+    assert f'swings at {predicted:.3g} Hz on the free stack and gets ' in warned
+    assert hinge_step_problem(scenario, 0.05 / predicted) is None  # 20 steps a period
+
+
+def test_a_line_on_the_axis_carries_momentum_once_the_panels_move_the_com_off_it():
+    """Tanks and COM on the axis, the wings released at different angles (the COM leaves the
+    axis): ω equals that of the same stack with the receiver 1e-9 m off the axis, whose line
+    was always kept."""
+    wing2 = dict(WING, name='wing2', position=[2.0, -2.5, -0.3], normal=[0, -0.6, -0.8],
+                 hinge=dict(WING['hinge'], angle0=-0.1))  # WING turned 180° about x
+    runs = []
+    for offset in (0.0, 1e-9):
+        data = _data([WING, wing2], rate=2.0, omega=(0.0, 0.0, 0.0))
+        data['bodies'][1]['panels'] = [WING, wing2]
+        data['tanks'][0]['position'] = [-1.2, 0.0, 0.0]
+        data['tanks'][1]['position'] = [2.1, offset, 0.0]
+        data['transfer']['line_mass'] = 0.0
+        sim = Simulator(scenario_from_dict(data))
+        runs.append(sim.advance(20.0, 1.0).omega)
+        assert sim.line is not None
+    np.testing.assert_allclose(runs[0], runs[1], rtol=1e-6, atol=1e-9)
+    assert np.abs(runs[0]).max() > 1e-4
+
+
 # ------------------------------------------------------------------ where the plates are
 
 def test_drag_and_srp_act_on_the_plates_where_the_panel_has_turned():
-    """In orbit, the wing at 0.4 rad: the environment's forces and torques equal those of a
-    rigid stack whose wing is placed, by scipy's Rotation, where the hinge turned it."""
+    """In orbit, the wing at 0.4 rad and swinging, 2 kg/s flowing: the environment's forces
+    and torques, and the flow's −İω, equal those of a rigid stack whose wing is placed, by
+    scipy's Rotation, where the hinge turned it (the swing's own İ is not the flow's)."""
     angle = 0.4
-    wing = dict(WING, hinge=dict(WING['hinge'], angle0=angle, rate0=0.0))
+    wing = dict(WING, hinge=dict(WING['hinge'], angle0=angle, rate0=0.3))
     orbit = {'orbit': {'altitude': 300e3, 'inclination_deg': 51.6},
-             'attitude': {'frame': 'lvlh', 'euler_321_deg': [10.0, 20.0, 30.0]},
+             'attitude': {'frame': 'lvlh', 'euler_321_deg': [10.0, 20.0, 30.0],
+                          'angular_velocity': [0.02, -0.05, 0.03]},
              'environment': {'gravity_gradient': False, 'drag': {'cd': 2.2}, 'srp': True,
                              'plume': False}}
-    hinged = dict(_data([wing]), **orbit)
+    hinged = dict(_data([wing], rate=2.0), **orbit)
     hinged['bodies'][1]['panels'] = [wing]
     _, _, p, e, root = _plate(wing)
     rot = Rotation.from_rotvec(angle * e)
     placed = {k: v for k, v in wing.items() if k != 'hinge'}
     placed.update(position=(root + rot.apply(p - root)).tolist(),
                   normal=rot.apply(wing['normal']).tolist(), axis=rot.apply(wing['axis']).tolist())
-    rigid = dict(_data([placed]), **orbit)
+    rigid = dict(_data([placed], rate=2.0), **orbit)
     rigid['bodies'][1]['panels'] = [placed]
     a, b = Simulator(scenario_from_dict(hinged)), Simulator(scenario_from_dict(rigid))
     sa, sb = a.sample(), b.sample()
     np.testing.assert_allclose(sa.com, sb.com, atol=1e-12)
     np.testing.assert_allclose(sa.inertia, sb.inertia, rtol=1e-12, atol=1e-9)
+    assert np.linalg.norm(sb.torques['mass_flow']) > 1e-6
+    np.testing.assert_allclose(sa.torques['mass_flow'], sb.torques['mass_flow'], rtol=1e-9,
+                               atol=1e-15)
     for source in ('drag', 'srp'):
         assert np.linalg.norm(sa.torques[source]) > 0.0
         np.testing.assert_allclose(sa.torques[source], sb.torques[source], rtol=1e-9,
@@ -323,6 +391,33 @@ def test_a_hinge_with_no_root_edge_and_hinges_with_slosh_are_refused():
     data['bodies'][1]['panels'] = [WING]
     data['tanks'][1]['slosh'] = {'mass_fraction': 0.3, 'frequency_hz': 0.2}
     with pytest.raises(ScenarioError, match='hinged panels .b.wing. with slosh masses'):
+        scenario_from_dict(data)
+
+
+@pytest.mark.parametrize('change, problem', [
+    ({'stiffness': 1e9}, 'moves at .* Hz on the free stack .*at most 100 Hz'),
+    ({'damping': 1e9}, 'damping ratio .*at most 100 Hz'),
+])
+def test_hinges_faster_than_steps_can_follow_are_refused(change, problem):
+    with pytest.raises(ScenarioError, match=problem):
+        _scenario([dict(WING, hinge=dict(WING['hinge'], **change))])
+
+
+def test_hinges_with_plume_impingement_or_a_clashing_name_are_refused():
+    data = dict(_data([WING]), orbit={'altitude': 400e3, 'inclination_deg': 51.6},
+                environment={'gravity_gradient': False, 'plume': True},
+                thrusters=[{'name': 'j1', 'body': 'a', 'position': [-1.0, 1.0, 0.0],
+                            'direction': [0.0, 1.0, 0.0], 'thrust': 5.0,
+                            'schedule': [[0.0, 100.0]]}])
+    data['bodies'][1]['panels'] = [WING]
+    with pytest.raises(ScenarioError, match='plume impingement .environment.plume.'):
+        scenario_from_dict(data)
+    data = _data([WING])
+    data['bodies'][1]['panels'] = [WING]
+    box = {'type': 'box', 'size': [0.5] * 3}
+    data['bodies'].append({'name': 'b.wing', 'mass': 10.0, 'shape': box,
+                           'position': [6.0, 0.0, 0.0]})
+    with pytest.raises(ScenarioError, match="'b.wing' names both a body and a hinged panel"):
         scenario_from_dict(data)
 
 

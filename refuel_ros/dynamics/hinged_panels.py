@@ -22,6 +22,7 @@ not fed to the hinge row (order µN·m against the spring's N·m).
 """
 import math
 
+from .eom import inverse6
 from .parts import StatePart, Terms, _lin6
 from .vec import ZERO, add, cross, dot, scale, sub
 
@@ -136,7 +137,8 @@ class HingedPanels(StatePart):
         big_m, inv, n = inst.mass, 1.0 / inst.mass, self.n
         dx = dy = dz = vx = vy = vz = ax = ay = az = 0.0  # M × the COM's shift, rate, c̈
         i0, i1, i2, i3, i4, i5 = inst.inertia
-        d0, d1, d2, d3, d4, d5 = inst.inertia_rate
+        hub_d = inst.inertia_rate
+        d0, d1, d2, d3, d4, d5 = hub_d
         moved = []
         for i in range(n):
             m, (ex, ey, ez), (hx, hy, hz) = self._mass[i], self._axis[i], self._root[i]
@@ -177,6 +179,13 @@ class HingedPanels(StatePart):
         inst.inertia_rate = _lin6((1.0, (d0, d1, d2, d3, d4, d5)),
                                   (big_m, _point_rate(c_hub, c_hub_rate)),
                                   (-big_m, _point_rate(c, c_rate)))
+        # the flow's İ is this at θ̇ = 0: İ_hub + M [Ṡ(c_hub, ċ_hub) − Ṡ(c, ċ_hub)]; the rest
+        # is the panels' swing (Ṡ is linear in the rate)
+        hub_rate = inst.motion_rate
+        swing = _lin6((1.0, (d0 - hub_d[0], d1 - hub_d[1], d2 - hub_d[2], d3 - hub_d[3],
+                             d4 - hub_d[4], d5 - hub_d[5])),
+                      (-big_m, _point_rate(c, (inv * vx, inv * vy, inv * vz))))
+        inst.motion_rate = _lin6((1.0, hub_rate), (1.0, swing))
         ca = inst.com_accel
         inst.com, inst.com_rate = c, c_rate
         inst.com_accel = (ca[0] + inv * ax, ca[1] + inv * ay, ca[2] + inv * az)
@@ -292,6 +301,20 @@ class HingedPanels(StatePart):
         spring = sum(0.5 * k * a * a for k, a in zip(self._stiff, y[:self.n]))
         return dot(inst.omega, self.momentum(inst, y)) + own, spring
 
+    def modes(self, inst):
+        """Per panel (Hz, damping ratio) on the free stack, the other panels held, after
+        adjust: k and c against the panel's inertia with the hub free to turn and recoil,
+        B_ii − G_iᵀ I_C⁻¹ G_i (held base: eᵀ I_O e, which can be far lower)."""
+        inverse_c = inverse6(inst.inertia)
+        b = self._mass_matrix()
+        out = []
+        for i, ci in enumerate(self._cache):
+            g = ci[8]
+            free = b[i][i] - dot(g, _times(inverse_c, g))
+            k, c = self._stiff[i], self._damp[i]
+            out.append((math.sqrt(k / free) / (2.0 * math.pi), c / (2.0 * math.sqrt(k * free))))
+        return out
+
     def torques(self, y):
         """The spring and damper's torque on each panel about its hinge (N·m)."""
         n = self.n
@@ -322,12 +345,3 @@ class HingedPanels(StatePart):
 
 
 HINGE_LIMIT = math.pi / 2
-
-
-def fixed_base_frequency(panel, inertia):
-    """Hz of a panel on its hinge with the stack held still: √(k / eᵀ I_O e) / 2π."""
-    e, h = panel.hinge.axis, panel.hinge.root
-    arm = sub(tuple(panel.position), tuple(h))
-    j = _sym(tuple(tuple(float(c) for c in row) for row in inertia))
-    i_o = _lin6((1.0, j), (panel.mass, _point(arm)))
-    return math.sqrt(panel.hinge.stiffness / dot(e, _times(i_o, e))) / (2.0 * math.pi)

@@ -60,8 +60,10 @@ def _lin6(*pairs):
 class Instant:
     """The hub at one instant, stack axes: x (kg moved), ṁ, m̈ (kg/s, kg/s²), ω (rad/s),
     total mass M (kg), COM c (m) and its rate ċ (m/s), the known part of c̈ (m/s²) and its m̈
-    column (m/kg), inertia I_C and İ_C about C (6-tuples, kg·m², kg·m²/s), and the
-    non-gravitational acceleration of C (m/s², stack axes). 3-vectors are tuples."""
+    column (m/kg), inertia I_C and İ_C about C (6-tuples, kg·m², kg·m²/s), the
+    non-gravitational acceleration of C (m/s², stack axes) and motion_rate, the share of İ_C
+    that parts moving in the structure make (a panel swinging), not the flow: the
+    ``mass_flow`` torque is −(İ_C − motion_rate) ω. 3-vectors are tuples."""
 
     x: float
     mdot: float
@@ -75,6 +77,7 @@ class Instant:
     inertia: tuple
     inertia_rate: tuple
     accel: tuple = ZERO
+    motion_rate: tuple = (0.0,) * 6
 
 
 ZERO6 = (0.0,) * 6

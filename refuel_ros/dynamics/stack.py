@@ -116,22 +116,39 @@ def slosh_step_problem(scenario, dt):
 SLOSH_STEPS_MIN = 20  # fixed steps per slosh period below which a run is warned
 
 
-def hinge_step_problem(scenario, dt):
-    """Why fixed steps of dt (s) cannot follow the scenario's stiffest hinged panel, or None:
-    its held-base frequency (the free stack's is higher still) wants SLOSH_STEPS_MIN steps
-    per period, as slosh does."""
-    from .hinged_panels import fixed_base_frequency
+def hinge_modes(scenario):
+    """[(name, Hz, damping ratio)] of each hinged panel on the free stack at t = 0 (the others
+    held; HingedPanels.modes)."""
+    from .eom import sym6
+    from .hinged_panels import HingedPanels
+    from .parts import Instant
+    from .vec import ZERO
     panels, inertias, names = hinged_panels(scenario)
-    modes = [(fixed_base_frequency(p, j), n) for p, j, n in zip(panels, inertias, names)]
+    if not panels:
+        return []
+    props = mass_model(scenario).properties([t.fuel for t in scenario.tanks])
+    inst = Instant(x=0.0, mdot=0.0, mddot=0.0, omega=ZERO, mass=float(props.mass),
+                   com=tuple(props.com.tolist()), com_rate=ZERO, com_accel=ZERO,
+                   com_accel_m=ZERO, inertia=sym6(props.inertia), inertia_rate=(0.0,) * 6)
+    part = HingedPanels(panels, inertias, names)
+    part.adjust(inst, part.initial_state())
+    return [(n,) + mode for n, mode in zip(names, part.modes(inst))]
+
+
+def hinge_step_problem(scenario, dt):
+    """Why fixed steps of dt (s) cannot follow the scenario's fastest hinged panel on the free
+    stack, or None: SLOSH_STEPS_MIN steps per period, as slosh wants."""
+    modes = hinge_modes(scenario)
     if not modes:
         return None
-    fastest, name = max(modes)
-    if fastest * dt * SLOSH_STEPS_MIN <= 1.0:
+    name, fastest, _ = max(modes, key=lambda m: m[1])
+    per_period = 1.0 / (fastest * dt)
+    if per_period >= SLOSH_STEPS_MIN - 0.05:  # 19.999 steps is 20 as printed
         return None
-    return (f'hinged panel {name!r} at {fastest:.3g} Hz (held base; free, higher) gets '
-            f'{1.0 / (fastest * dt):.1f} steps per period with steps of {dt:g} s: RK4 needs at '
-            f'least {SLOSH_STEPS_MIN} for a faithful swing; use steps of '
-            f'{1.0 / (SLOSH_STEPS_MIN * fastest):.3g} s or less')
+    return (f'hinged panel {name!r} swings at {fastest:.3g} Hz on the free stack and gets '
+            f'{per_period:.1f} steps per period with steps of {dt:g} s: RK4 needs at least '
+            f'{SLOSH_STEPS_MIN} for a faithful swing (and goes unstable below 2.2); use steps '
+            f'of {1.0 / (SLOSH_STEPS_MIN * fastest):.3g} s or less')
 
 
 def slosh_labels(scenario):

@@ -110,7 +110,9 @@ def sample_of(sim, t, state, rate, control):
         torques.update(part_torques)
         forces.update(part_forces)
     h_body = times_vector(inertia, omega)
-    torques['mass_flow'] = tuple(-c for c in times_vector(inertia_rate, omega))
+    flow_rate = inertia_rate if sim._fast else rows(tuple(
+        a - b for a, b in zip(inst.inertia_rate, inst.motion_rate)))  # the flow's share
+    torques['mass_flow'] = tuple(-c for c in times_vector(flow_rate, omega))
     r_nb = quat_rows(q)
     shadow = 0.0
     if sim.environment is not None:

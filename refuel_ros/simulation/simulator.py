@@ -90,8 +90,9 @@ class Simulator:
                            model.tank_unit_inertia, flowing, self._shift,
                            slosh_labels(scenario), self.tank_names) if masses else None
         self.line = TransferLine(transfer_path(scenario))
+        moving = scenario.rcs or hinged_panels(scenario)[0]  # a burn or a panel moves the COM
         if not (any(self.line.lever(self._com0)) or any(cross(self._com_shift, self.line.span))
-                or scenario.rcs):  # a burn moves the COM off the line
+                or moving):
             self.line = None  # h_rel ≡ 0 at every fill: the thesis's equations bit for bit
         self.wheels = ReactionWheels(scenario.wheels) if scenario.wheels else None
         self.wheel_names = self.wheels.names if self.wheels else ()
