@@ -22,8 +22,8 @@ not fed to the hinge row (order µN·m against the spring's N·m).
 """
 import math
 
-from .eom import inverse6
-from .parts import StatePart, Terms, _lin6
+from .eom import inverse6, sym6
+from .parts import StatePart, Terms, _lin6, sym_times
 from .vec import ZERO, add, cross, dot, scale, sub
 
 
@@ -41,15 +41,6 @@ def _apply(rows, v):
     return (dot(rows[0], v), dot(rows[1], v), dot(rows[2], v))
 
 
-def _sym(m):
-    """3×3 rows -> 6-tuple (xx, yy, zz, xy, xz, yz)."""
-    return (m[0][0], m[1][1], m[2][2], m[0][1], m[0][2], m[1][2])
-
-
-def _rows(s):
-    return ((s[0], s[3], s[4]), (s[3], s[1], s[5]), (s[4], s[5], s[2]))
-
-
 def _turn(rows, s):
     """R S Rᵀ of a symmetric 6-tuple S."""
     (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = rows
@@ -61,11 +52,6 @@ def _turn(rows, s):
     return (u[0] * a0 + u[1] * a1 + u[2] * a2, v[0] * b0 + v[1] * b1 + v[2] * b2,
             w[0] * c0 + w[1] * c1 + w[2] * c2, u[0] * b0 + u[1] * b1 + u[2] * b2,
             u[0] * c0 + u[1] * c1 + u[2] * c2, v[0] * c0 + v[1] * c1 + v[2] * c2)
-
-
-def _times(s, v):
-    return (s[0] * v[0] + s[3] * v[1] + s[4] * v[2], s[3] * v[0] + s[1] * v[1] + s[5] * v[2],
-            s[4] * v[0] + s[5] * v[1] + s[2] * v[2])
 
 
 def _point(v):
@@ -117,8 +103,7 @@ class HingedPanels(StatePart):
         self._axis = tuple(tuple(p.hinge.axis) for p in self.panels)
         self._root = tuple(tuple(p.hinge.root) for p in self.panels)
         self._arm0 = tuple(sub(tuple(p.position), h) for p, h in zip(self.panels, self._root))
-        self._j0 = tuple(_sym(tuple(tuple(float(c) for c in row) for row in j))
-                         for j in inertias)
+        self._j0 = tuple(sym6(j) for j in inertias)
         self._mass = tuple(float(p.mass) for p in self.panels)
         self._stiff = tuple(p.hinge.stiffness for p in self.panels)
         self._damp = tuple(p.hinge.damping for p in self.panels)
@@ -199,13 +184,13 @@ class HingedPanels(StatePart):
         m, r, u, t, j, w = moved
         s = sub(root, com)
         i_o = _lin6((1.0, j), (m, _point(r)))
-        g = add(_times(i_o, e), scale(m, cross(s, u)))
+        g = add(sym_times(i_o, e), scale(m, cross(s, u)))
         return m, e, r, u, t, j, w, i_o, g, s
 
     def _mass_matrix(self):
         """B (rows): the panels' own rows in θ̈."""
         big_m = self._big_m
-        return [[(dot(ci[1], _times(ci[7], ci[1])) if a == b else 0.0)
+        return [[(dot(ci[1], sym_times(ci[7], ci[1])) if a == b else 0.0)
                  - ci[0] * cj[0] * dot(ci[3], cj[3]) / big_m
                  for b, cj in enumerate(self._cache)] for a, ci in enumerate(self._cache)]
 
@@ -220,8 +205,8 @@ class HingedPanels(StatePart):
             ux, uy, uz = u
             sx, sy, sz = s
             ox, oy, oz = wx + w * ex, wy + w * ey, wz + w * ez  # Ω
-            lx, ly, lz = _times(i_o, (ox, oy, oz))  # I_O Ω
-            qx, qy, qz = _times(i_o, (ey * oz - ez * oy, ez * ox - ex * oz, ex * oy - ey * ox))
+            lx, ly, lz = sym_times(i_o, (ox, oy, oz))  # I_O Ω
+            qx, qy, qz = sym_times(i_o, (ey * oz - ez * oy, ez * ox - ex * oz, ex * oy - ey * ox))
             # e·[θ̇ (e × I_OΩ − I_O (e×Ω)) + ω × I_OΩ]; e·(e × L) = 0
             moment = (-w * (ex * qx + ey * qy + ez * qz)
                       + ex * (wy * lz - wz * ly) + ey * (wz * lx - wx * lz)
@@ -236,7 +221,7 @@ class HingedPanels(StatePart):
             fm.append(m * (ux * cm[0] + uy * cm[1] + uz * cm[2]))
             hx, hy, hz = hx + w * g[0], hy + w * g[1], hz + w * g[2]
             # ḣ⁰ = θ̇² [e × J e + m ρ × (e × (e × r))] − m θ̇ ċ × (e × r), ρ = s + r
-            jx, jy, jz = _times(j, e)
+            jx, jy, jz = sym_times(j, e)
             px, py, pz = sx + r[0], sy + r[1], sz + r[2]
             tx, ty, tz = t
             ww, mw = w * w, m * w
@@ -310,7 +295,7 @@ class HingedPanels(StatePart):
         out = []
         for i, ci in enumerate(self._cache):
             g = ci[8]
-            free = b[i][i] - dot(g, _times(inverse_c, g))
+            free = b[i][i] - dot(g, sym_times(inverse_c, g))
             k, c = self._stiff[i], self._damp[i]
             out.append((math.sqrt(k / free) / (2.0 * math.pi), c / (2.0 * math.sqrt(k * free))))
         return out
