@@ -89,17 +89,18 @@ class Simulator:
         self.slosh = Slosh(masses, fuel0, direction, model.tank_position,
                            model.tank_unit_inertia, flowing, self._shift,
                            slosh_labels(scenario), self.tank_names) if masses else None
+        hinged = hinged_panels(scenario)
+        # after slosh: its adjust builds İ afresh, the panels' adds to it
+        self.panels = HingedPanels(*hinged) if hinged[0] else None
+        self.panel_names = self.panels.names if self.panels else ()
         self.line = TransferLine(transfer_path(scenario))
-        moving = scenario.rcs or hinged_panels(scenario)[0]  # a burn or a panel moves the COM
+        moving = scenario.rcs or self.panels  # a burn or a panel moves the COM off the line
         if not (any(self.line.lever(self._com0)) or any(cross(self._com_shift, self.line.span))
                 or moving):
             self.line = None  # h_rel ≡ 0 at every fill: the thesis's equations bit for bit
         self.wheels = ReactionWheels(scenario.wheels) if scenario.wheels else None
         self.wheel_names = self.wheels.names if self.wheels else ()
         self.rcs_names = self.rcs.names if self.rcs else ()
-        self.panels = HingedPanels(*hinged_panels(scenario)) if hinged_panels(scenario)[0] \
-            else None  # after slosh: its adjust builds İ afresh, the panels' adds to it
-        self.panel_names = self.panels.names if self.panels else ()
         return tuple(p for p in (self.rcs, self.slosh, self.panels, self.line, self.wheels)
                      if p)
 
