@@ -148,7 +148,9 @@ def test_bad_input_is_counted_and_state_stays_finite(harness, send, counter):
 
 def test_full_receiver_stops_flow_and_diagnostics_say_so(harness, tmp_path):
     data = yaml.safe_load(open(load_scenario('oe_astro_nextsat').source))
-    data['transfer'].update(rate=0.05, amount=300.0)  # receiver (45 kg, 26 in it) fills first
+    # receiver (45 kg, 26 in it) fills first, in 38 s of sim time: 380 steps, not 3 800, so
+    # that a loaded machine reaches it well within the deadline
+    data['transfer'].update(rate=0.5, max_rate=0.5, amount=300.0)
     path = tmp_path / 'fill.yaml'
     path.write_text(yaml.safe_dump(data))
     h = harness(scenario=str(path), real_time_factor=0.0, rate_hz=10.0)
